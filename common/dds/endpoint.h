@@ -1,0 +1,154 @@
+#pragma once
+/// Typed RAII DDS endpoints. A Writer<T> / Reader<T> owns its DataWriter / DataReader and deletes
+/// it on destruction; the Participant (which must outlive them) owns topics, publishers,
+/// subscribers. QoS comes from the topic's XML profile (TopicTraits<T>::kName unless another is
+/// named).
+
+#include <functional>
+#include <stdexcept>
+#include <string>
+
+#include <fastdds/dds/core/condition/StatusCondition.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+
+#include "common/dds/participant.h"
+#include "common/dds/topics.h"
+
+namespace meshsense::dds {
+
+struct EndpointOptions {
+  std::string topic;      ///< topic name; empty: TopicTraits<T>::kName
+  std::string profile;    ///< XML data_writer/data_reader profile; empty: TopicTraits<T>::kName
+  std::string partition;  ///< DDS partition ("" = default)
+
+  static EndpointOptions Topic(std::string name) {
+    EndpointOptions o;
+    o.topic = std::move(name);
+    return o;
+  }
+};
+
+template <class T>
+class Writer {
+ public:
+  explicit Writer(Participant& p, const EndpointOptions& o = {}) {
+    const std::string topic_name = o.topic.empty() ? TopicTraits<T>::kName : o.topic;
+    const std::string profile = o.profile.empty() ? TopicTraits<T>::kName : o.profile;
+    auto* topic = p.topic(topic_name, new typename TopicTraits<T>::PubSubType());
+    publisher_ = p.publisher(o.partition);
+    writer_ = publisher_->create_datawriter_with_profile(topic, profile);
+    if (!writer_)
+      throw std::runtime_error("cannot create a DDS writer for '" + topic_name +
+                               "' with profile '" + profile +
+                               "' (profile missing from the QoS file?)");
+  }
+  ~Writer() {
+    if (writer_) publisher_->delete_datawriter(writer_);
+  }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  /// Publishes one sample; false when the middleware refused it (the caller counts it).
+  bool Write(const T& sample) { return writer_->write(const_cast<T*>(&sample)); }
+  /// Number of matched readers.
+  int Matched() const {
+    eprosima::fastdds::dds::PublicationMatchedStatus s;
+    writer_->get_publication_matched_status(s);
+    return s.current_count;
+  }
+  eprosima::fastdds::dds::DataWriter* get() const { return writer_; }
+
+ private:
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+};
+
+template <class T>
+class Reader {
+ public:
+  using SampleInfo = eprosima::fastdds::dds::SampleInfo;
+
+  explicit Reader(Participant& p, const EndpointOptions& o = {}) {
+    const std::string topic_name = o.topic.empty() ? TopicTraits<T>::kName : o.topic;
+    const std::string profile = o.profile.empty() ? TopicTraits<T>::kName : o.profile;
+    auto* topic = p.topic(topic_name, new typename TopicTraits<T>::PubSubType());
+    subscriber_ = p.subscriber(o.partition);
+    reader_ = subscriber_->create_datareader_with_profile(topic, profile);
+    if (!reader_)
+      throw std::runtime_error("cannot create a DDS reader for '" + topic_name +
+                               "' with profile '" + profile +
+                               "' (profile missing from the QoS file?)");
+    reader_->get_statuscondition().set_enabled_statuses(
+        eprosima::fastdds::dds::StatusMask::data_available());
+  }
+  ~Reader() {
+    if (reader_) {
+      reader_->set_listener(nullptr);
+      subscriber_->delete_datareader(reader_);
+    }
+  }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  /// Takes the next valid sample without blocking; false when there is none.
+  bool Take(T& out, SampleInfo* info = nullptr) {
+    SampleInfo si;
+    while (reader_->take_next_sample(&out, &si) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (si.valid_data) {
+        if (info) *info = si;
+        return true;
+      }
+    }
+    return false;
+  }
+  /// Takes every available valid sample, calling f(const T&, const SampleInfo&); returns the count.
+  template <class F>
+  size_t TakeAll(F&& f, size_t max = static_cast<size_t>(-1)) {
+    size_t n = 0;
+    SampleInfo si;
+    while (n < max && reader_->take_next_sample(&scratch_, &si) ==
+                          eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!si.valid_data) continue;
+      f(static_cast<const T&>(scratch_), static_cast<const SampleInfo&>(si));
+      ++n;
+    }
+    return n;
+  }
+  /// Triggers while data is available (for a WaitSet / Loop).
+  eprosima::fastdds::dds::Condition& data_condition() { return reader_->get_statuscondition(); }
+
+  /// Listener style: `on_data` runs on a middleware thread whenever data arrives. Keep it short
+  /// (hand samples to the service loop); estimator code never runs there.
+  void SetListener(std::function<void(Reader&)> on_data) {
+    listener_.owner = this;
+    listener_.callback = std::move(on_data);
+    reader_->set_listener(listener_.callback ? &listener_ : nullptr,
+                          eprosima::fastdds::dds::StatusMask::data_available());
+  }
+  /// Number of matched writers.
+  int Matched() const {
+    eprosima::fastdds::dds::SubscriptionMatchedStatus s;
+    reader_->get_subscription_matched_status(s);
+    return s.current_count;
+  }
+  eprosima::fastdds::dds::DataReader* get() const { return reader_; }
+
+ private:
+  struct Listener : eprosima::fastdds::dds::DataReaderListener {
+    Reader* owner = nullptr;
+    std::function<void(Reader&)> callback;
+    void on_data_available(eprosima::fastdds::dds::DataReader*) override {
+      if (callback) callback(*owner);
+    }
+  };
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  Listener listener_;
+  T scratch_{};
+};
+
+}  // namespace meshsense::dds

@@ -1,0 +1,229 @@
+#include "common/dds/participant.h"
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <set>
+#include <stdexcept>
+
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+
+namespace meshsense::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastdds::rtps;
+using eprosima::fastrtps::rtps::IPLocator;
+using eprosima::fastrtps::rtps::Locator_t;
+
+DdsOptions DdsOptions::FromConfig(const Config& c) {
+  DdsOptions o;
+  o.domain_id = c.GetInRange<uint32_t>("domain_id", 0, 0, 232);
+  o.profiles_file = c.Get<std::string>("profiles_file", "");
+  o.participant_profile = c.Get<std::string>("participant_profile", o.participant_profile);
+  o.shm = c.Get<bool>("shm", true);
+  o.interfaces = c.GetList<std::string>("interfaces", {});
+  o.peers = c.GetList<std::string>("peers", {});
+  o.discovery_server = c.Get<std::string>("discovery_server", "");
+  o.discovery_server_backup = c.Get<std::string>("discovery_server_backup", "");
+  o.max_initial_peers = c.GetInRange<uint32_t>("max_initial_peers", 48, 1, 120);
+  auto s = c.Section("security");
+  o.security_ca = s.Get<std::string>("ca", "");
+  o.security_cert = s.Get<std::string>("certificate", "");
+  o.security_key = s.Get<std::string>("private_key", "");
+  o.security_governance = s.Get<std::string>("governance", "");
+  o.security_permissions = s.Get<std::string>("permissions", "");
+  for (const auto& a : o.interfaces)
+    if (!IPLocator::isIPv4(a)) c.Fail("interfaces", "'" + a + "' is not an IPv4 address");
+  return o;
+}
+
+std::string DefaultProfilesFile() {
+  if (const char* env = std::getenv("MESHSENSE_QOS_FILE"); env && *env) return env;
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    for (fs::path cand : {exe.parent_path() / "../share/meshsense/qos/meshsense.xml",
+                          exe.parent_path() / "../../deploy/qos/meshsense.xml"}) {
+      if (fs::exists(cand, ec)) return fs::weakly_canonical(cand, ec).string();
+    }
+  }
+#ifdef MESHSENSE_SOURCE_DIR
+  return std::string(MESHSENSE_SOURCE_DIR) + "/deploy/qos/meshsense.xml";
+#else
+  return "/etc/meshsense/qos/meshsense.xml";
+#endif
+}
+
+void LoadProfiles(const std::string& file) {
+  static std::mutex mutex;
+  static std::set<std::string> loaded;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (loaded.count(file)) return;
+  if (!std::filesystem::exists(file))
+    throw std::runtime_error("DDS QoS profiles file '" + file + "' does not exist");
+  auto rc = fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file);
+  if (rc != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+    throw std::runtime_error("DDS QoS profiles file '" + file + "' did not load (invalid XML?)");
+  loaded.insert(file);
+}
+
+namespace {
+
+Locator_t UdpLocator(const std::string& spec, uint32_t default_port) {
+  Locator_t loc;
+  loc.kind = LOCATOR_KIND_UDPv4;
+  std::string ip = spec;
+  uint32_t port = default_port;
+  if (auto colon = spec.find(':'); colon != std::string::npos) {
+    ip = spec.substr(0, colon);
+    port = static_cast<uint32_t>(std::stoul(spec.substr(colon + 1)));
+  }
+  if (!IPLocator::isIPv4(ip))
+    throw std::runtime_error("'" + spec + "' is not an IPv4 address[:port]");
+  IPLocator::setIPv4(loc, ip);
+  loc.port = port;
+  return loc;
+}
+
+void AddServer(fdds::DomainParticipantQos& qos, const std::string& spec, int id) {
+  eprosima::fastrtps::rtps::RemoteServerAttributes server;
+  // Well-known GUID prefix of `fastdds discovery -i <id>`.
+  std::string prefix = "44.53.0" + std::to_string(id) + ".5f.45.50.52.4f.53.49.4d.41";
+  server.ReadguidPrefix(prefix.c_str());
+  server.metatrafficUnicastLocatorList.push_back(UdpLocator(spec, 11811));
+  qos.wire_protocol().builtin.discovery_config.m_DiscoveryServers.push_back(server);
+}
+
+}  // namespace
+
+fdds::DomainParticipantQos MakeParticipantQos(const DdsOptions& o) {
+  LoadProfiles(o.profiles_file.empty() ? DefaultProfilesFile() : o.profiles_file);
+  fdds::DomainParticipantQos qos;
+  if (fdds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(
+          o.participant_profile, qos) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+    throw std::runtime_error("DDS participant profile '" + o.participant_profile +
+                             "' is not in the QoS profiles file");
+  qos.name(o.name);
+  const bool custom_net = !o.interfaces.empty() || !o.peers.empty() || !o.shm;
+  if (custom_net) {
+    // Rebuild transports: SHM (optional) + UDPv4 bound to the named interfaces only.
+    std::vector<std::string> ifaces =
+        o.interfaces.empty() ? std::vector<std::string>{"127.0.0.1"} : o.interfaces;
+    auto& t = qos.transport();
+    t.use_builtin_transports = false;
+    t.user_transports.clear();
+    if (o.shm) t.user_transports.push_back(std::make_shared<rtps::SharedMemTransportDescriptor>());
+    auto udp = std::make_shared<rtps::UDPv4TransportDescriptor>();
+    udp->interfaceWhiteList = ifaces;
+    udp->maxInitialPeersRange = o.max_initial_peers;
+    t.user_transports.push_back(udp);
+    auto& b = qos.wire_protocol().builtin;
+    b.metatrafficUnicastLocatorList.clear();
+    b.metatrafficMulticastLocatorList.clear();
+    for (const auto& ip : ifaces) b.metatrafficUnicastLocatorList.push_back(UdpLocator(ip, 0));
+    if (!o.peers.empty()) {
+      b.initialPeersList.clear();
+      for (const auto& p : o.peers) b.initialPeersList.push_back(UdpLocator(p, 0));
+    }
+  } else {
+    for (auto& d : qos.transport().user_transports)
+      if (auto udp = std::dynamic_pointer_cast<rtps::UDPv4TransportDescriptor>(d))
+        udp->maxInitialPeersRange = o.max_initial_peers;
+  }
+  if (!o.discovery_server.empty()) {
+    auto& dc = qos.wire_protocol().builtin.discovery_config;
+    dc.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
+    AddServer(qos, o.discovery_server, 0);
+    if (!o.discovery_server_backup.empty()) AddServer(qos, o.discovery_server_backup, 1);
+    qos.wire_protocol().builtin.initialPeersList.clear();
+  }
+  if (!o.security_ca.empty()) {
+    auto& p = qos.properties().properties();
+    auto file = [](const std::string& f) { return "file:" + f; };
+    p.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+    p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", file(o.security_ca));
+    p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", file(o.security_cert));
+    p.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", file(o.security_key));
+    p.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+    p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca", file(o.security_ca));
+    p.emplace_back("dds.sec.access.builtin.Access-Permissions.governance",
+                   file(o.security_governance));
+    p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions",
+                   file(o.security_permissions));
+    p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  }
+  return qos;
+}
+
+Participant::Participant(const DdsOptions& options) : options_(options) {
+  auto qos = MakeParticipantQos(options_);
+  participant_ =
+      fdds::DomainParticipantFactory::get_instance()->create_participant(options_.domain_id, qos);
+  if (!participant_)
+    throw std::runtime_error("cannot create the DDS participant on domain " +
+                             std::to_string(options_.domain_id) +
+                             " (transports, security files or discovery server invalid?)");
+}
+
+Participant::~Participant() {
+  if (!participant_) return;
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Publisher* Participant::publisher(const std::string& partition) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = publishers_.find(partition);
+  if (it != publishers_.end()) return it->second;
+  fdds::PublisherQos qos = fdds::PUBLISHER_QOS_DEFAULT;
+  if (!partition.empty()) qos.partition().push_back(partition.c_str());
+  auto* p = participant_->create_publisher(qos);
+  if (!p) throw std::runtime_error("cannot create a DDS publisher (partition '" + partition + "')");
+  publishers_[partition] = p;
+  return p;
+}
+
+fdds::Subscriber* Participant::subscriber(const std::string& partition) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = subscribers_.find(partition);
+  if (it != subscribers_.end()) return it->second;
+  fdds::SubscriberQos qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+  if (!partition.empty()) qos.partition().push_back(partition.c_str());
+  auto* s = participant_->create_subscriber(qos);
+  if (!s)
+    throw std::runtime_error("cannot create a DDS subscriber (partition '" + partition + "')");
+  subscribers_[partition] = s;
+  return s;
+}
+
+fdds::Topic* Participant::topic(const std::string& name, fdds::TopicDataType* type_prototype) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = topics_.find(name);
+  const std::string type_name = type_prototype->getName();
+  if (it != topics_.end()) {
+    delete type_prototype;
+    if (it->second->get_type_name() != type_name)
+      throw std::runtime_error("topic '" + name + "' already exists with type " +
+                               it->second->get_type_name());
+    return it->second;
+  }
+  if (!types_.count(type_name)) {
+    fdds::TypeSupport ts(type_prototype);
+    if (ts.register_type(participant_) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+      throw std::runtime_error("cannot register DDS type " + type_name);
+    types_.emplace(type_name, ts);
+  } else {
+    delete type_prototype;
+  }
+  auto* t = participant_->create_topic(name, type_name, fdds::TOPIC_QOS_DEFAULT);
+  if (!t) throw std::runtime_error("cannot create DDS topic '" + name + "'");
+  topics_[name] = t;
+  return t;
+}
+
+}  // namespace meshsense::dds

@@ -1,0 +1,93 @@
+#pragma once
+/// A DDS DomainParticipant with our QoS profiles and network discipline, owning the publishers,
+/// subscribers and topics its Writers and Readers use.
+///
+/// QoS comes from deploy/qos/meshsense.xml, loaded with load_XML_profiles_file() before any
+/// profile is read; a missing file or profile is an error, never a silent fallback to Fast DDS's
+/// built-in defaults (which multicast out of every interface). Transports default to the profile's
+/// (shared memory + UDPv4 on loopback, unicast discovery); a config may name other interfaces and
+/// peers (a mesh interface, an emulated mission's namespace) or a Discovery Server.
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "common/util/config.h"
+
+namespace meshsense::dds {
+
+/// Where and how a participant talks. Read from the `dds:` section of a service config.
+struct DdsOptions {
+  uint32_t domain_id = 0;
+  std::string profiles_file;  ///< empty: DefaultProfilesFile()
+  std::string participant_profile = "meshsense_participant";
+  std::string name = "meshsense";
+  /// Shared memory between participants of one host (off in emulated missions across nodes).
+  bool shm = true;
+  /// Replace the profile's UDP interfaces (whitelist and metatraffic locators); empty: keep.
+  std::vector<std::string> interfaces;
+  /// Initial unicast discovery peers, "a.b.c.d" or "a.b.c.d:port"; empty: keep the profile's.
+  std::vector<std::string> peers;
+  /// "a.b.c.d:port" of a Fast DDS Discovery Server (server id 0) to be a client of; empty: none.
+  std::string discovery_server;
+  /// Same for a backup server (id 1).
+  std::string discovery_server_backup;
+  /// Participant ids probed per initial peer address.
+  uint32_t max_initial_peers = 48;
+  /// DDS Security (issue 8): all paths empty means off.
+  std::string security_ca, security_cert, security_key, security_governance, security_permissions;
+
+  /// Reads the `dds:` section (validating every key).
+  static DdsOptions FromConfig(const Config& dds_section);
+};
+
+/// The QoS file: $MESHSENSE_QOS_FILE, else installed share/meshsense/qos/meshsense.xml, else the
+/// source tree's deploy/qos/meshsense.xml.
+std::string DefaultProfilesFile();
+
+/// Loads a Fast DDS XML profiles file once per process; throws std::runtime_error when it fails.
+void LoadProfiles(const std::string& file);
+
+class Participant {
+ public:
+  /// Creates and enables the participant; throws std::runtime_error with a clear message.
+  explicit Participant(const DdsOptions& options);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
+  const DdsOptions& options() const { return options_; }
+
+  /// The publisher / subscriber for a partition ("" = default partition).
+  eprosima::fastdds::dds::Publisher* publisher(const std::string& partition = "");
+  eprosima::fastdds::dds::Subscriber* subscriber(const std::string& partition = "");
+
+  /// Registers the type (once) and returns the topic of that name (created once).
+  eprosima::fastdds::dds::Topic* topic(const std::string& name,
+                                       eprosima::fastdds::dds::TopicDataType* type_prototype);
+
+ private:
+  DdsOptions options_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  std::mutex mutex_;
+  std::map<std::string, eprosima::fastdds::dds::Publisher*> publishers_;
+  std::map<std::string, eprosima::fastdds::dds::Subscriber*> subscribers_;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  std::map<std::string, eprosima::fastdds::dds::TypeSupport> types_;
+};
+
+/// Builds the participant QoS that Participant uses (exposed so plain-Fast-DDS comparisons and
+/// tests use exactly the same transports and discovery).
+eprosima::fastdds::dds::DomainParticipantQos MakeParticipantQos(const DdsOptions& options);
+
+}  // namespace meshsense::dds

@@ -1,0 +1,114 @@
+#include <gtest/gtest.h>
+
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+
+#include "common/dds/participant.h"
+
+namespace meshsense::dds {
+namespace {
+
+namespace fdds = eprosima::fastdds::dds;
+
+std::string QosFile() { return std::string(MESHSENSE_SOURCE_DIR) + "/deploy/qos/meshsense.xml"; }
+
+TEST(QosProfiles, DefaultParticipantIsLoopbackOnlyWithoutMulticast) {
+  DdsOptions o;
+  o.profiles_file = QosFile();
+  auto qos = MakeParticipantQos(o);
+  EXPECT_FALSE(qos.transport().use_builtin_transports);
+  bool udp_found = false;
+  for (const auto& t : qos.transport().user_transports) {
+    if (auto udp =
+            std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(t)) {
+      udp_found = true;
+      ASSERT_EQ(udp->interfaceWhiteList.size(), 1u);
+      EXPECT_EQ(udp->interfaceWhiteList[0], "127.0.0.1");
+    }
+  }
+  EXPECT_TRUE(udp_found);
+  const auto& b = qos.wire_protocol().builtin;
+  EXPECT_TRUE(b.metatrafficMulticastLocatorList.empty());
+  ASSERT_FALSE(b.metatrafficUnicastLocatorList.empty());
+  for (const auto& l : b.metatrafficUnicastLocatorList)
+    EXPECT_EQ(eprosima::fastrtps::rtps::IPLocator::toIPv4string(l), "127.0.0.1");
+  ASSERT_FALSE(b.initialPeersList.empty());
+  for (const auto& l : b.initialPeersList)
+    EXPECT_EQ(eprosima::fastrtps::rtps::IPLocator::toIPv4string(l), "127.0.0.1");
+  EXPECT_TRUE(qos.wire_protocol().default_multicast_locator_list.empty());
+}
+
+TEST(QosProfiles, TopicProfilesCarryTheArchitectureQos) {
+  DdsOptions o;
+  o.profiles_file = QosFile();
+  Participant participant(o);
+  struct Want {
+    const char* topic;
+    fdds::ReliabilityQosPolicyKind reliability;
+    fdds::DurabilityQosPolicyKind durability;
+    int32_t depth;
+  };
+  for (const Want& w :
+       {Want{"VehicleState", fdds::BEST_EFFORT_RELIABILITY_QOS, fdds::VOLATILE_DURABILITY_QOS, 1},
+        Want{"RssiMeasurement", fdds::BEST_EFFORT_RELIABILITY_QOS, fdds::VOLATILE_DURABILITY_QOS,
+             64},
+        Want{"TargetEstimate", fdds::RELIABLE_RELIABILITY_QOS, fdds::TRANSIENT_LOCAL_DURABILITY_QOS,
+             1},
+        Want{"Plan", fdds::RELIABLE_RELIABILITY_QOS, fdds::TRANSIENT_LOCAL_DURABILITY_QOS, 1},
+        Want{"MeasurementBatch", fdds::RELIABLE_RELIABILITY_QOS, fdds::VOLATILE_DURABILITY_QOS, 64},
+        Want{"LinkModel", fdds::RELIABLE_RELIABILITY_QOS, fdds::TRANSIENT_LOCAL_DURABILITY_QOS,
+             1}}) {
+    SCOPED_TRACE(w.topic);
+    fdds::DataWriterQos wq;
+    fdds::DataReaderQos rq;
+    ASSERT_EQ(participant.publisher()->get_datawriter_qos_from_profile(w.topic, wq),
+              eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+    ASSERT_EQ(participant.subscriber()->get_datareader_qos_from_profile(w.topic, rq),
+              eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+    EXPECT_EQ(wq.reliability().kind, w.reliability);
+    EXPECT_EQ(rq.reliability().kind, w.reliability);
+    EXPECT_EQ(wq.durability().kind, w.durability);
+    EXPECT_EQ(rq.durability().kind, w.durability);
+    EXPECT_EQ(wq.history().kind, fdds::KEEP_LAST_HISTORY_QOS);
+    EXPECT_EQ(wq.history().depth, w.depth);
+    EXPECT_EQ(rq.history().depth, w.depth);
+  }
+}
+
+TEST(QosProfiles, MissingFileOrProfileIsAnError) {
+  DdsOptions o;
+  o.profiles_file = "/nonexistent/meshsense.xml";
+  EXPECT_THROW(MakeParticipantQos(o), std::runtime_error);
+  o.profiles_file = QosFile();
+  o.participant_profile = "no_such_profile";
+  try {
+    MakeParticipantQos(o);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no_such_profile"), std::string::npos);
+  }
+}
+
+TEST(QosProfiles, ConfiguredInterfacesReplaceLoopback) {
+  DdsOptions o;
+  o.profiles_file = QosFile();
+  o.interfaces = {"198.18.0.1"};
+  o.peers = {"198.18.0.2", "198.18.0.3:7412"};
+  o.shm = false;
+  auto qos = MakeParticipantQos(o);
+  ASSERT_EQ(qos.transport().user_transports.size(), 1u);
+  auto udp = std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(
+      qos.transport().user_transports[0]);
+  ASSERT_TRUE(udp);
+  EXPECT_EQ(udp->interfaceWhiteList, std::vector<std::string>{"198.18.0.1"});
+  const auto& b = qos.wire_protocol().builtin;
+  ASSERT_EQ(b.initialPeersList.size(), 2u);
+  EXPECT_EQ(b.initialPeersList.begin()->port, 0u);
+  EXPECT_EQ((++b.initialPeersList.begin())->port, 7412u);
+  EXPECT_TRUE(b.metatrafficMulticastLocatorList.empty());
+}
+
+}  // namespace
+}  // namespace meshsense::dds

@@ -1,0 +1,1 @@
+# estimation: see the issue that builds it.

@@ -1,0 +1,1 @@
+# planning: see the issue that builds it.

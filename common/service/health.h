@@ -1,0 +1,44 @@
+#pragma once
+/// Service health: named counters (rejected inputs, restarts, queue depths, ...), a state, and a
+/// log limiter so a steady-state loop counts bad input, logs it once per kind per interval and
+/// drops it.
+
+#include <atomic>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "common/util/log.h"
+#include "meshsense/msg/health.h"
+
+namespace meshsense {
+
+class Health {
+ public:
+  /// A counter by name (<= 31 characters), created at zero on first use. The reference is stable.
+  std::atomic<uint64_t>& Counter(const std::string& name);
+  /// Increments counter `kind` and logs `message` (rate-limited per kind).
+  void Reject(const std::string& kind, const std::string& message);
+  /// Sets a gauge-like counter (queue depth, ...).
+  void Set(const std::string& name, uint64_t value) { Counter(name).store(value); }
+  void SetState(msg::ServiceState state, const std::string& detail = "");
+  msg::ServiceState state() const;
+  /// Snapshot of all counters in creation order.
+  std::vector<std::pair<std::string, uint64_t>> Counters() const;
+  uint64_t Value(const std::string& name) const;
+  std::string detail() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::deque<std::pair<std::string, std::atomic<uint64_t>>> counters_;
+  std::map<std::string, std::atomic<uint64_t>*> index_;
+  msg::ServiceState state_ = msg::STATE_STARTING;
+  std::string detail_;
+  LogLimiter limiter_;
+};
+
+}  // namespace meshsense

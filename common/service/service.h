@@ -1,0 +1,99 @@
+#pragma once
+/// The skeleton every meshsense service runs on.
+///
+///   int main(int argc, char** argv) {
+///     return meshsense::ServiceMain(argc, argv, {"ingest", "RF receiver -> journal -> DDS"},
+///                                   [](meshsense::Service& s) { return std::make_unique<Node>(s);
+///                                   });
+///   }
+///
+/// ServiceMain parses --config FILE, --node-id N, --help, --version (and the service's own flags),
+/// loads and validates the YAML config, sets up logging, blocks SIGINT/SIGTERM (a signal thread
+/// turns them into Loop::Stop()), creates the participant and the clock, lets the node wire itself
+/// to the loop, rejects config keys nobody read, then runs the loop: ServiceHealth at 1 Hz,
+/// sd_notify READY/WATCHDOG/STOPPING when NOTIFY_SOCKET is set. A bad config exits 2 with one line
+/// naming the file, the key and what is wrong; any other start-up failure exits 1.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+
+#include "common/dds/loop.h"
+#include "common/dds/participant.h"
+#include "common/service/health.h"
+#include "common/util/clock.h"
+#include "common/util/config.h"
+
+namespace meshsense {
+
+/// A service's node object; destroyed (endpoints first) before the participant.
+class Node {
+ public:
+  virtual ~Node() = default;
+  /// Called on the loop thread once after the loop stops, before destruction (flush journals...).
+  virtual void Shutdown() {}
+};
+
+struct ServiceSpec {
+  std::string name;     ///< short name: "ingest", "fusion", ...
+  std::string summary;  ///< one line for --help
+  /// Adds service-specific flags to the command line.
+  std::function<void(CLI::App&)> flags;
+  /// Whether the service needs a DDS participant (all services do; tests may not).
+  bool dds = true;
+};
+
+class Service {
+ public:
+  Service(const ServiceSpec& spec, Config config, uint32_t node_id, std::string config_file);
+  ~Service();
+
+  const std::string& name() const { return spec_.name; }
+  uint32_t node_id() const { return node_id_; }
+  /// The whole config file (common keys at the top level).
+  const Config& config() const { return config_; }
+  /// This service's own section (`<name>:`).
+  const Config& section() const { return section_; }
+  const std::string& config_file() const { return config_file_; }
+  dds::Participant& participant();
+  const Clock& clock() const { return *clock_; }
+  Health& health() { return health_; }
+  dds::Loop& loop() { return loop_; }
+
+  /// Blocks (on the loop) until the clock is valid or the service is stopping; false if stopping
+  /// or `timeout_s` of wall time passed. Only needed with `clock: sim`.
+  bool WaitForClock(double timeout_s);
+
+  // Used by ServiceMain.
+  void Start();
+  void RunLoop();
+  void Stop() { loop_.Stop(); }
+
+ private:
+  void HealthThread();
+
+  ServiceSpec spec_;
+  Config config_;
+  Config section_;
+  uint32_t node_id_;
+  std::string config_file_;
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<Clock> clock_;
+  Health health_;
+  dds::Loop loop_;
+  std::thread health_thread_;
+  std::atomic<bool> health_stop_{false};
+  double health_period_s_ = 1.0;
+  int64_t started_steady_ns_ = 0;
+  uint64_t watchdog_usec_ = 0;
+};
+
+/// Runs a service; returns the process exit code.
+int ServiceMain(int argc, char** argv, const ServiceSpec& spec,
+                const std::function<std::unique_ptr<Node>(Service&)>& make_node);
+
+}  // namespace meshsense

@@ -1,0 +1,8 @@
+meshsense_library(util
+  SOURCES config.cc log.cc clock.cc
+  PUBLIC_DEPS yaml-cpp spdlog::spdlog Threads::Threads)
+
+meshsense_test(util_test
+  SOURCES test/config_test.cc test/clock_test.cc
+  DEPS meshsense::util
+  LABELS unit)

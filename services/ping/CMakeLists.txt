@@ -1,0 +1,3 @@
+meshsense_executable(meshsense-ping
+  SOURCES ping_main.cc latency.cc pipeline.cc
+  DEPS meshsense::dds meshsense::util CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -1,0 +1,150 @@
+#include "tests/support/process.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+extern char** environ;
+
+namespace meshsense::testing {
+
+double NowS() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+std::string BinDir() {
+  const char* d = std::getenv("MESHSENSE_BIN_DIR");
+  return d ? d : "build/bin";
+}
+
+std::string SourceDir() {
+  const char* d = std::getenv("MESHSENSE_SOURCE_DIR");
+  return d ? d : ".";
+}
+
+std::string MakeTempDir(const std::string& tag) {
+  std::string tmpl =
+      (std::filesystem::temp_directory_path() / ("meshsense-" + tag + "-XXXXXX")).string();
+  if (!mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed");
+  return tmpl;
+}
+
+Process::Process(std::vector<std::string> argv, std::map<std::string, std::string> env) {
+  std::string dir = MakeTempDir("proc");
+  out_path_ = dir + "/stdout";
+  err_path_ = dir + "/stderr";
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, out_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 2, err_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<std::string> envs;
+  for (char** e = environ; *e; ++e) {
+    std::string kv = *e;
+    if (!env.count(kv.substr(0, kv.find('=')))) envs.push_back(kv);
+  }
+  for (const auto& [k, v] : env) envs.push_back(k + "=" + v);
+  std::vector<char*> av, ev;
+  for (auto& a : argv) av.push_back(a.data());
+  av.push_back(nullptr);
+  for (auto& e : envs) ev.push_back(e.data());
+  ev.push_back(nullptr);
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  sigset_t none;
+  sigemptyset(&none);
+  posix_spawnattr_setsigmask(&attr, &none);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK);
+  int rc = posix_spawn(&pid_, av[0], &fa, &attr, av.data(), ev.data());
+  posix_spawn_file_actions_destroy(&fa);
+  posix_spawnattr_destroy(&attr);
+  if (rc != 0) throw std::runtime_error("cannot start " + argv[0] + ": " + std::strerror(rc));
+}
+
+Process::~Process() {
+  if (Running()) {
+    kill(pid_, SIGKILL);
+    Wait(10);
+  }
+}
+
+bool Process::Running() {
+  if (status_) return false;
+  int st = 0;
+  pid_t r = waitpid(pid_, &st, WNOHANG);
+  if (r == pid_) {
+    status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    return false;
+  }
+  return true;
+}
+
+std::optional<int> Process::Wait(double timeout_s) {
+  const double deadline = NowS() + timeout_s;
+  while (Running()) {
+    if (NowS() > deadline) return std::nullopt;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // polling a child's exit, bounded
+  }
+  return status_;
+}
+
+void Process::Signal(int sig) {
+  if (Running()) kill(pid_, sig);
+}
+
+static std::string ReadFile(const std::string& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string Process::Stdout() const { return ReadFile(out_path_); }
+std::string Process::Stderr() const { return ReadFile(err_path_); }
+
+NotifySocket::NotifySocket() {
+  path_ = MakeTempDir("notify") + "/notify.sock";
+  fd_ = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, path_.c_str(), sizeof(addr.sun_path) - 1);
+  if (bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0)
+    throw std::runtime_error("cannot bind the notify socket");
+}
+
+NotifySocket::~NotifySocket() {
+  if (fd_ >= 0) close(fd_);
+  unlink(path_.c_str());
+}
+
+bool NotifySocket::WaitFor(const std::string& token, double timeout_s) {
+  for (const auto& m : messages_)
+    if (m.find(token) != std::string::npos) return true;
+  const double deadline = NowS() + timeout_s;
+  char buf[4096];
+  while (NowS() < deadline) {
+    pollfd p{fd_, POLLIN, 0};
+    int ms = static_cast<int>((deadline - NowS()) * 1000) + 1;
+    if (poll(&p, 1, ms) <= 0) continue;
+    ssize_t n = recv(fd_, buf, sizeof(buf), 0);
+    if (n <= 0) continue;
+    messages_.emplace_back(buf, static_cast<size_t>(n));
+    if (messages_.back().find(token) != std::string::npos) return true;
+  }
+  return false;
+}
+
+}  // namespace meshsense::testing

@@ -1,0 +1,65 @@
+#pragma once
+// Real-process helpers for integration tests: spawn a binary with captured output, wait for it
+// with a bound, signal it; a systemd-style NOTIFY_SOCKET to learn when a service is READY (so
+// tests synchronise on events, never on sleeps).
+
+#include <sys/types.h>
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace meshsense::testing {
+
+/// build/bin (from $MESHSENSE_BIN_DIR, set by CTest).
+std::string BinDir();
+/// The source tree (from $MESHSENSE_SOURCE_DIR).
+std::string SourceDir();
+/// A fresh empty directory under $TMPDIR, removed by the caller if it wants.
+std::string MakeTempDir(const std::string& tag);
+
+class Process {
+ public:
+  /// Starts argv[0] (a path) with argv and extra environment; output goes to files in a temp dir.
+  Process(std::vector<std::string> argv, std::map<std::string, std::string> env = {});
+  ~Process();  // SIGKILLs if still running
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+
+  pid_t pid() const { return pid_; }
+  bool Running();
+  /// Waits up to timeout_s for exit; the exit status (WEXITSTATUS, or 128+signal) or nullopt.
+  std::optional<int> Wait(double timeout_s);
+  void Signal(int sig);
+  std::string Stdout() const;
+  std::string Stderr() const;
+
+ private:
+  pid_t pid_ = -1;
+  std::optional<int> status_;
+  std::string out_path_, err_path_;
+};
+
+/// An AF_UNIX datagram socket that collects sd_notify messages.
+class NotifySocket {
+ public:
+  NotifySocket();
+  ~NotifySocket();
+  const std::string& path() const { return path_; }
+  /// Waits until a message containing `token` (e.g. "READY=1") arrives; false after timeout_s.
+  bool WaitFor(const std::string& token, double timeout_s);
+  /// Every message received so far.
+  const std::vector<std::string>& messages() const { return messages_; }
+
+ private:
+  int fd_ = -1;
+  std::string path_;
+  std::vector<std::string> messages_;
+};
+
+/// Steady time in seconds.
+double NowS();
+
+}  // namespace meshsense::testing
