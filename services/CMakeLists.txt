@@ -1,2 +1,11 @@
-# One folder per program: a node class wiring common/ to topics, and a thin main.
+# One folder per program: a node wiring common/ to topics, and a thin main.
 add_subdirectory(ping)
+add_subdirectory(lab)
+add_subdirectory(bench)
+add_subdirectory(ingest)
+add_subdirectory(fusion)
+add_subdirectory(planner)
+add_subdirectory(linkmon)
+add_subdirectory(gateway)
+add_subdirectory(sim)
+add_subdirectory(mission)

@@ -15,3 +15,7 @@ add_test(NAME network.default_profile_stays_on_loopback
 set_tests_properties(network.default_profile_stays_on_loopback PROPERTIES
   LABELS integration TIMEOUT 180
   ENVIRONMENT "MESHSENSE_BIN_DIR=${MESHSENSE_BIN_DIR}")
+add_subdirectory(datapath)
+add_subdirectory(gateway)
+add_subdirectory(mission)
+add_subdirectory(security)

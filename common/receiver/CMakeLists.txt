@@ -1,0 +1,1 @@
+# receiver line parsing (issue 5).

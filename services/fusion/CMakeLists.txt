@@ -1,0 +1,1 @@
+# meshsense-fusion: see its issue.

@@ -1,0 +1,1 @@
+# meshsense-gateway: see its issue.

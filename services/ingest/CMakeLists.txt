@@ -1,0 +1,1 @@
+# meshsense-ingest: see its issue.

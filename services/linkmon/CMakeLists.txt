@@ -1,0 +1,1 @@
+# meshsense-linkmon: see its issue.

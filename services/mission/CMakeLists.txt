@@ -1,0 +1,1 @@
+# meshsense-mission: see its issue.

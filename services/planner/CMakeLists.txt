@@ -1,0 +1,1 @@
+# meshsense-planner: see its issue.

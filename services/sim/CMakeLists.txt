@@ -1,0 +1,1 @@
+# meshsense-sim: see its issue.

@@ -1,0 +1,1 @@
+# datapath integration tests.
