@@ -69,7 +69,8 @@ int RunLatency(uint64_t samples, bool shm, int rounds, bool json_out) {
     uint64_t lost = 0;
   };
   Acc acc[2][2];  // [style][layer]
-  const uint64_t per_round = std::max<uint64_t>(1, samples / static_cast<uint64_t>(rounds));
+  const uint64_t per_round = std::max<uint64_t>(
+      1, (samples + static_cast<uint64_t>(rounds) - 1) / static_cast<uint64_t>(rounds));
   const uint64_t warmup = std::min<uint64_t>(500, per_round / 5 + 20);
   int run = 0;
   for (int round = 0; round < rounds; ++round) {
