@@ -20,7 +20,7 @@ namespace meshsense {
 namespace {
 
 const char* const kServiceSections[] = {"ingest",  "fusion", "planner", "linkmon",
-                                        "gateway", "sim",    "mission"};
+                                        "gateway", "sim",    "mission", "probe"};
 
 uint64_t ResidentBytes() {
   std::ifstream statm("/proc/self/statm");
