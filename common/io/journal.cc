@@ -9,6 +9,7 @@
 #include <bit>
 #include <cerrno>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <stdexcept>
@@ -69,6 +70,15 @@ bool WriteAll(int fd, const char* p, size_t n, uint64_t offset) {
 }
 
 }  // namespace
+
+std::string DefaultDataDir() {
+  const char* s = std::getenv("STATE_DIRECTORY");
+  if (s && *s) {
+    std::string dirs = s;
+    return dirs.substr(0, dirs.find(':'));
+  }
+  return "/var/lib/meshsense";
+}
 
 Journal::Journal(JournalOptions options, const RecordFn& on_record) : options_(std::move(options)) {
   if (options_.path.empty()) throw std::runtime_error("journal: no path given");

@@ -39,6 +39,10 @@ struct JournalRecovery {
   uint64_t corrupt_regions = 0;  ///< number of such regions
 };
 
+/// Where services keep journals by default: the first entry of $STATE_DIRECTORY (systemd's
+/// StateDirectory=), else /var/lib/meshsense.
+std::string DefaultDataDir();
+
 class Journal {
  public:
   /// Record callback during recovery: (file offset of the record, payload, payload size).

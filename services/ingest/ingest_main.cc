@@ -1,0 +1,258 @@
+// meshsense-ingest: one per aircraft. RF receiver serial line -> journal -> RssiMeasurement, and
+// BackfillRequest -> MeasurementBatch from the journal (ARCHITECTURE.md, "Nothing lost").
+//
+// Threads: a reader thread owns the serial port (open, raw mode, reopen with backoff) and hands
+// each read's bytes with their arrival time to the loop through a Notifier; everything else
+// (parsing, pose, journal, publishing, backfill) runs on the loop thread in IngestCore.
+
+#include <algorithm>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+
+#include <spdlog/spdlog.h>
+
+#include "common/dds/endpoint.h"
+#include "common/dds/loop.h"
+#include "common/io/serial.h"
+#include "common/service/service.h"
+#include "services/ingest/ingest_core.h"
+
+namespace meshsense::ingest {
+namespace {
+
+IngestOptions ReadOptions(Service& s) {
+  const Config& c = s.section();
+  IngestOptions o;
+  o.node_id = s.node_id();
+  const uint32_t vid = c.GetInRange<uint32_t>("vehicle_id", 0, 0, 1000000);
+  o.vehicle_id = vid != 0 ? vid : s.node_id();
+  if (o.vehicle_id == 0)
+    c.Fail("vehicle_id", "must be >= 1 (aircraft number; defaults to node_id, which is 0 here)");
+  o.max_line_bytes = c.GetInRange<uint32_t>("max_line_bytes", 80, 16, 4096);
+  const std::string format = c.GetChoice("format", "auto", {"auto", "433", "wifi"});
+  o.parser.format = format == "433"    ? receiver::Format::k433
+                    : format == "wifi" ? receiver::Format::kWifi
+                                       : receiver::Format::kAuto;
+  o.parser.max_emitter_id = c.GetInRange<uint32_t>("max_emitter_id", 65535, 0, 0x7fffffff);
+  const auto dbm = c.GetList<double>("wifi_dbm_range", {-130.0, 20.0});
+  if (dbm.size() != 2 || dbm[0] >= dbm[1])
+    c.Fail("wifi_dbm_range", "must be [min, max] with min < max");
+  o.parser.wifi_min_dbm = static_cast<float>(dbm[0]);
+  o.parser.wifi_max_dbm = static_cast<float>(dbm[1]);
+  const auto macs = c.Sections("wifi_macs");
+  for (size_t i = 0; i < macs.size(); ++i) {
+    const std::string mac = macs[i].Require<std::string>("mac");
+    uint64_t m = 0;
+    if (!receiver::ParseMac(mac, &m)) macs[i].Fail("mac", "is not a MAC (aa:bb:cc:dd:ee:ff)");
+    o.parser.macs.emplace_back(m, macs[i].Require<uint32_t>("emitter_id"));
+  }
+  o.pose_window_s = c.GetInRange<double>("pose_window_s", 0.5, 0.0, 60.0);
+  o.journal.path = c.Get<std::string>("journal", "");
+  if (o.journal.path.empty())
+    o.journal.path = io::DefaultDataDir() + "/ingest-" + std::to_string(o.vehicle_id) + ".journal";
+  o.journal.sync_interval_s = c.GetInRange<double>("journal_sync_interval_s", 0.2, 0.0, 60.0);
+  o.backfill_rate_hz = c.GetInRange<double>("backfill_rate_hz", 1000.0, 1.0, 1e6);
+  return o;
+}
+
+class IngestNode final : public Node {
+ public:
+  explicit IngestNode(Service& s)
+      : s_(s),
+        options_(ReadOptions(s)),
+        device_(s.section().Get<std::string>("device", "/dev/ttyUSB0")),
+        baud_(s.section().Get<int>("baud", 57600)),
+        reopen_min_s_(s.section().GetInRange<double>("reopen_min_s", 0.1, 0.001, 60.0)),
+        reopen_max_s_(s.section().GetInRange<double>("reopen_max_s", 5.0, 0.001, 600.0)),
+        backfill_tick_s_(s.section().GetInRange<double>("backfill_tick_s", 0.01, 0.001, 1.0)) {
+    if (!io::IsSupportedBaud(baud_))
+      s.section().Fail("baud", "is not a standard termios rate (9600, 57600, 115200, ...)");
+    // Every key is read: reject typos before touching the disk or the device.
+    s.config().Finish();
+    core_ = std::make_unique<IngestCore>(options_, s.health());
+    rssi_writer_ = std::make_unique<dds::Writer<msg::RssiMeasurement>>(s.participant());
+    batch_writer_ = std::make_unique<dds::Writer<msg::MeasurementBatch>>(s.participant());
+    vehicle_reader_ = std::make_unique<dds::Reader<msg::VehicleState>>(s.participant());
+    backfill_reader_ = std::make_unique<dds::Reader<msg::BackfillRequest>>(s.participant());
+    published_ = &s.health().Counter("published");
+    publish_failed_ = &s.health().Counter("publish_failed");
+    device_opens_ = &s.health().Counter("device_opens");
+    s.health().Counter("device_lost");
+    s.health().Counter("device_open_failed");
+    queue_bytes_ = &s.health().Counter("queue_bytes");
+
+    s.loop().OnNotify(notifier_, [this] { Drain(); });
+    s.loop().OnData(*vehicle_reader_,
+                    [this](const msg::VehicleState& v, const auto&) { core_->OnVehicleState(v); });
+    s.loop().OnData(*backfill_reader_, [this](const msg::BackfillRequest& r, const auto&) {
+      core_->OnBackfillRequest(r);
+    });
+    s.loop().Every(wall_, backfill_tick_s_, [this] { Backfill(); });
+    s.loop().Every(wall_, 1.0, [this] {
+      s_.health().Set("journal_syncs", core_->journal().syncs());
+      s_.health().Set("journal_io_errors", core_->journal().io_errors());
+    });
+    // First open now, so that READY means "reading" when the device is there.
+    TryOpen();
+    reader_ = std::thread([this] { ReaderThread(); });
+    spdlog::debug("ingest: vehicle {}, device {} at {} baud, journal {} (seq continues at {})",
+                  options_.vehicle_id, device_, baud_, options_.journal.path,
+                  core_->last_seq() + 1);
+  }
+
+  ~IngestNode() override { StopReader(); }
+
+  void Shutdown() override {
+    StopReader();
+    Drain();
+    core_->Sync();
+  }
+
+ private:
+  struct Event {
+    int64_t stamp_ns;
+    uint32_t offset, size;
+    bool lost;
+  };
+
+  bool TryOpen() {
+    std::string error;
+    if (port_.Open(device_, baud_, &error)) {
+      device_opens_->fetch_add(1);
+      s_.health().SetState(msg::STATE_OK);
+      spdlog::info("ingest: reading {} at {} baud", device_, baud_);
+      return true;
+    }
+    s_.health().SetState(msg::STATE_DEGRADED, "receiver device not open");
+    s_.health().Reject("device_open_failed", "cannot open the receiver: " + error);
+    return false;
+  }
+
+  void ReaderThread() {
+    double backoff = reopen_min_s_;
+    char buf[4096];
+    while (!stop_.load()) {
+      if (!port_.is_open()) {
+        if (!TryOpen()) {
+          std::unique_lock<std::mutex> lock(mutex_);
+          cv_.wait_for(lock, std::chrono::duration<double>(backoff),
+                       [this] { return stop_.load(); });
+          backoff = std::min(backoff * 2, reopen_max_s_);
+          continue;
+        }
+        backoff = reopen_min_s_;
+      }
+      const ssize_t n = port_.Read(buf, sizeof(buf), 100);
+      if (n == 0) continue;
+      const int64_t stamp = n > 0 ? s_.clock().NowNs() : 0;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        // Back-pressure: while the loop is far behind, stop reading (the port buffers).
+        cv_.wait(lock, [this] { return stop_.load() || bytes_.size() < kMaxQueueBytes; });
+        if (n > 0) {
+          events_.push_back(
+              {stamp, static_cast<uint32_t>(bytes_.size()), static_cast<uint32_t>(n), false});
+          bytes_.insert(bytes_.end(), buf, buf + n);
+        } else {
+          events_.push_back({0, 0, 0, true});
+        }
+      }
+      if (n < 0) {
+        s_.health().Reject("device_lost", "receiver device " + device_ + " went away; reopening");
+        s_.health().SetState(msg::STATE_DEGRADED, "receiver device lost");
+      }
+      notifier_.Notify();
+    }
+  }
+
+  void StopReader() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_.store(true);
+    }
+    cv_.notify_all();
+    if (reader_.joinable()) reader_.join();
+  }
+
+  void Drain() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      std::swap(bytes_, work_bytes_);
+      std::swap(events_, work_events_);
+    }
+    cv_.notify_all();
+    queue_bytes_->store(work_bytes_.size());
+    for (const Event& e : work_events_) {
+      if (e.lost) {
+        core_->OnDeviceLost();
+        continue;
+      }
+      core_->OnBytes(work_bytes_.data() + e.offset, e.size, e.stamp_ns, &out_);
+      for (const auto& m : out_) {
+        if (rssi_writer_->Write(m))
+          published_->fetch_add(1, std::memory_order_relaxed);
+        else
+          publish_failed_->fetch_add(1, std::memory_order_relaxed);
+      }
+    }
+    work_bytes_.clear();
+    work_events_.clear();
+  }
+
+  void Backfill() {
+    // Live data first: while lines wait, backfill waits too.
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!bytes_.empty()) return;
+    }
+    while (core_->NextBackfillChunk(SteadyNowNs(), s_.clock().NowNs(), &batch_)) {
+      if (!batch_writer_->Write(batch_)) publish_failed_->fetch_add(1, std::memory_order_relaxed);
+    }
+  }
+
+  static constexpr size_t kMaxQueueBytes = 1 << 20;
+
+  Service& s_;
+  IngestOptions options_;
+  std::string device_;
+  int baud_;
+  double reopen_min_s_, reopen_max_s_, backfill_tick_s_;
+  SystemClock wall_;
+  std::unique_ptr<IngestCore> core_;
+  std::unique_ptr<dds::Writer<msg::RssiMeasurement>> rssi_writer_;
+  std::unique_ptr<dds::Writer<msg::MeasurementBatch>> batch_writer_;
+  std::unique_ptr<dds::Reader<msg::VehicleState>> vehicle_reader_;
+  std::unique_ptr<dds::Reader<msg::BackfillRequest>> backfill_reader_;
+  std::atomic<uint64_t>* published_ = nullptr;
+  std::atomic<uint64_t>* publish_failed_ = nullptr;
+  std::atomic<uint64_t>* device_opens_ = nullptr;
+  std::atomic<uint64_t>* queue_bytes_ = nullptr;
+
+  io::SerialPort port_;  // reader thread only (after construction)
+  std::thread reader_;
+  std::atomic<bool> stop_{false};
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::vector<char> bytes_;    // guarded by mutex_
+  std::vector<Event> events_;  // guarded by mutex_
+  dds::Notifier notifier_;
+
+  std::vector<char> work_bytes_;  // loop thread
+  std::vector<Event> work_events_;
+  std::vector<msg::RssiMeasurement> out_;
+  msg::MeasurementBatch batch_;
+};
+
+}  // namespace
+}  // namespace meshsense::ingest
+
+int main(int argc, char** argv) {
+  return meshsense::ServiceMain(
+      argc, argv,
+      {"ingest",
+       "RF receiver serial line -> journal -> RssiMeasurement; answers BackfillRequest",
+       {},
+       true},
+      [](meshsense::Service& s) { return std::make_unique<meshsense::ingest::IngestNode>(s); });
+}

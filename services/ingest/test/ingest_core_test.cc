@@ -1,0 +1,188 @@
+#include "services/ingest/ingest_core.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace meshsense::ingest {
+namespace {
+
+constexpr int64_t kS = 1'000'000'000;
+constexpr int64_t kT0 = 1'700'000'000 * kS;
+
+std::string TempJournal() {
+  std::string dir = (std::filesystem::temp_directory_path() / "meshsense-ic-XXXXXX").string();
+  if (!mkdtemp(dir.data())) throw std::runtime_error("mkdtemp");
+  return dir + "/ingest.journal";
+}
+
+IngestOptions Options(const std::string& journal) {
+  IngestOptions o;
+  o.vehicle_id = 2;
+  o.node_id = 2;
+  o.journal.path = journal;
+  o.journal.sync_interval_s = 0.05;
+  o.parser.macs = {{0x0a1b2c3d4e5full, 77}};
+  o.backfill_rate_hz = 1000;
+  return o;
+}
+
+msg::VehicleState Vs(int64_t t, double x, uint32_t vid = 2) {
+  msg::VehicleState v;
+  v.vehicle_id(vid);
+  v.stamp_ns(t);
+  v.x_m(x);
+  v.y_m(0);
+  v.z_m(100);
+  return v;
+}
+
+void Feed(IngestCore& c, const std::string& bytes, int64_t t,
+          std::vector<msg::RssiMeasurement>* out) {
+  c.OnBytes(bytes.data(), bytes.size(), t, out);
+}
+
+TEST(IngestCore, StampsPosesSeqsAndJournalsBeforeReturning) {
+  Health h;
+  const std::string path = TempJournal();
+  std::vector<msg::RssiMeasurement> out;
+  {
+    IngestCore c(Options(path), h);
+    c.OnVehicleState(Vs(kT0, 0));
+    c.OnVehicleState(Vs(kT0 + kS / 10, 10));
+    c.OnVehicleState(Vs(kT0, 999, /*vid=*/3));  // another aircraft: ignored
+    Feed(c, "17,143\r\n0a:1b:2c:3d:4e:5f,-60\n17,", kT0 + kS / 20, &out);
+    ASSERT_EQ(out.size(), 2u);
+    EXPECT_EQ(out[0].vehicle_id(), 2u);
+    EXPECT_EQ(out[0].sample().seq(), 1u);
+    EXPECT_EQ(out[1].sample().seq(), 2u);
+    EXPECT_EQ(out[0].sample().emitter_id(), 17u);
+    EXPECT_FLOAT_EQ(out[0].sample().rssi_dbm(), static_cast<float>(0.51 * 143 - 123.1));
+    EXPECT_EQ(out[1].sample().emitter_id(), 77u);
+    EXPECT_EQ(out[0].sample().stamp_ns(), kT0 + kS / 20);
+    EXPECT_DOUBLE_EQ(out[0].sample().pose().x_m(), 5.0);
+    EXPECT_EQ(out[0].sample().flags(), kFlagPoseValid | kFlag433);
+    EXPECT_EQ(out[1].sample().flags(), kFlagPoseValid | kFlagWifi);
+    // The rest of the split line arrives later; a pose is too far away by then.
+    Feed(c, "150\n", kT0 + 5 * kS, &out);
+    ASSERT_EQ(out.size(), 1u);
+    EXPECT_EQ(out[0].sample().seq(), 3u);
+    EXPECT_EQ(out[0].sample().flags() & kFlagPoseValid, 0);
+    EXPECT_EQ(h.Value("no_pose"), 1u);
+    EXPECT_EQ(h.Value("measurements"), 3u);
+  }
+  // Reopen: the seq continues after the journal's last.
+  Health h2;
+  IngestCore c(Options(path), h2);
+  EXPECT_EQ(c.last_seq(), 3u);
+  EXPECT_EQ(h2.Value("journal_records"), 3u);
+  Feed(c, "1,1\n", kT0 + 6 * kS, &out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].sample().seq(), 4u);
+}
+
+TEST(IngestCore, BadLinesAreCountedByKindAndDropped) {
+  Health h;
+  IngestCore c(Options(TempJournal()), h);
+  std::vector<msg::RssiMeasurement> out;
+  Feed(c,
+       "abc,1\n17,300\n\x01\x02\n1,2,3\n\n00:00:00:00:00:01,-50\n" + std::string(200, '9') + "\n",
+       kT0, &out);
+  EXPECT_TRUE(out.empty());
+  EXPECT_EQ(h.Value("rx_non_numeric"), 1u);
+  EXPECT_EQ(h.Value("rx_out_of_range"), 1u);
+  EXPECT_EQ(h.Value("rx_garbage"), 1u);
+  EXPECT_EQ(h.Value("rx_format"), 1u);
+  EXPECT_EQ(h.Value("rx_empty"), 1u);
+  EXPECT_EQ(h.Value("rx_unknown_mac"), 1u);
+  EXPECT_EQ(h.Value("rx_overlong"), 1u);
+  Feed(c, "17,1", kT0, &out);
+  c.OnDeviceLost();
+  EXPECT_EQ(h.Value("rx_partial"), 1u);
+  Feed(c, "43\n", kT0, &out);  // not glued to the partial line before the loss
+  EXPECT_EQ(h.Value("rx_format"), 2u);
+  EXPECT_EQ(c.last_seq(), 0u);
+}
+
+msg::BackfillRequest Request(uint32_t id, std::vector<std::pair<uint64_t, uint64_t>> ranges) {
+  msg::BackfillRequest r;
+  r.vehicle_id(2);
+  r.request_id(id);
+  r.stamp_ns(id * 1000);
+  for (auto [a, b] : ranges) {
+    msg::SeqRange s;
+    s.first(a);
+    s.last(b);
+    r.missing().push_back(s);
+  }
+  return r;
+}
+
+TEST(IngestCore, BackfillAnswersFromTheJournalInChunksAtTheConfiguredRate) {
+  Health h;
+  IngestCore c(Options(TempJournal()), h);
+  std::vector<msg::RssiMeasurement> out;
+  std::string lines;
+  for (int i = 0; i < 100; ++i) lines += std::to_string(i % 5) + "," + std::to_string(i) + "\n";
+  Feed(c, lines, kT0, &out);
+  ASSERT_EQ(c.last_seq(), 100u);
+  c.OnBackfillRequest(Request(1, {{3, 10}, {50, 80}, {95, 200}}));
+  msg::MeasurementBatch b;
+  std::vector<uint64_t> seqs;
+  int64_t now = 1 * kS;
+  int chunks = 0;
+  bool last = false;
+  // At 1000 samples/s a 24-sample chunk needs 24 ms of tokens: over 50 ms, at most ~3 chunks.
+  for (int64_t t = now; t <= now + 50'000'000; t += 1'000'000)
+    while (c.NextBackfillChunk(t, 0, &b)) {
+      EXPECT_EQ(b.request_id(), 1u);
+      EXPECT_EQ(b.chunk(), static_cast<uint32_t>(chunks));
+      ++chunks;
+      for (const auto& s : b.samples()) {
+        seqs.push_back(s.seq());
+        EXPECT_EQ(s.emitter_id(), (s.seq() - 1) % 5);
+        EXPECT_EQ(s.flags() & kFlagLost, 0);
+      }
+      last = b.last();
+    }
+  EXPECT_LE(chunks, 4);
+  for (int64_t t = now + 51'000'000; !last && t < now + 10 * kS; t += 1'000'000)
+    while (c.NextBackfillChunk(t, 0, &b)) {
+      for (const auto& s : b.samples()) seqs.push_back(s.seq());
+      last = b.last();
+    }
+  ASSERT_TRUE(last);
+  std::vector<uint64_t> want;
+  for (uint64_t s = 3; s <= 10; ++s) want.push_back(s);
+  for (uint64_t s = 50; s <= 80; ++s) want.push_back(s);
+  for (uint64_t s = 95; s <= 100; ++s) want.push_back(s);
+  EXPECT_EQ(seqs, want);
+  EXPECT_FALSE(c.backfill_active());
+  // The same request again (re-delivered): ignored. Another vehicle's: ignored.
+  c.OnBackfillRequest(Request(1, {{3, 10}}));
+  EXPECT_FALSE(c.backfill_active());
+  auto other = Request(2, {{1, 2}});
+  other.vehicle_id(9);
+  c.OnBackfillRequest(other);
+  EXPECT_FALSE(c.backfill_active());
+}
+
+TEST(IngestCore, NewRequestSupersedesAndEmptyAnswerStillEnds) {
+  Health h;
+  IngestCore c(Options(TempJournal()), h);
+  std::vector<msg::RssiMeasurement> out;
+  Feed(c, "1,1\n1,2\n1,3\n", kT0, &out);
+  c.OnBackfillRequest(Request(1, {{1, 3}}));
+  c.OnBackfillRequest(Request(2, {{500, 600}}));  // nothing this vehicle ever measured
+  msg::MeasurementBatch b;
+  ASSERT_TRUE(c.NextBackfillChunk(kS, 0, &b));
+  EXPECT_EQ(b.request_id(), 2u);
+  EXPECT_TRUE(b.last());
+  EXPECT_TRUE(b.samples().empty());
+}
+
+}  // namespace
+}  // namespace meshsense::ingest
