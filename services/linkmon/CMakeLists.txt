@@ -1,1 +1,3 @@
-# meshsense-linkmon: see its issue.
+meshsense_executable(meshsense-linkmon
+  SOURCES linkmon_main.cc linkmon_node.cc
+  DEPS meshsense::service meshsense::mesh)

@@ -1,0 +1,52 @@
+#pragma once
+// meshsense-linkmon: heartbeats at a fixed rate, per-link delivery from sequence gaps, and on the
+// ground station the online fit of the link model that planners use.
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "common/dds/endpoint.h"
+#include "common/mesh/delivery.h"
+#include "common/mesh/link_fit.h"
+#include "common/service/service.h"
+
+namespace meshsense::linkmon {
+
+class LinkmonNode final : public Node {
+ public:
+  explicit LinkmonNode(Service& s);
+
+ private:
+  void SendHeartbeat();
+  void OnHeartbeat(const msg::Heartbeat& h);
+  void PublishStatus();
+  void Fit();
+  void PollBatman();
+  Eigen::Vector3d Position() const;
+
+  Service& s_;
+  uint32_t vehicle_id_;
+  Eigen::Vector3d static_position_;
+  bool have_state_ = false;
+  Eigen::Vector3d state_position_ = Eigen::Vector3d::Zero();
+  double period_s_, window_s_;
+  bool fit_enabled_;
+  uint64_t fit_min_;
+  std::string batctl_, batman_if_;
+  std::map<std::string, uint32_t> batman_macs_;
+  std::map<uint32_t, double> batman_tq_;
+  uint32_t seq_ = 0;
+  std::map<uint32_t, mesh::DeliveryTracker> links_;
+  mesh::LinkObservations observations_;
+  mesh::LinkPrior prior_;
+
+  dds::Writer<msg::Heartbeat> heartbeat_writer_;
+  dds::Reader<msg::Heartbeat> heartbeat_reader_;
+  dds::Reader<msg::VehicleState> state_reader_;
+  dds::Writer<msg::LinkStatus> status_writer_;
+  std::unique_ptr<dds::Writer<msg::LinkModel>> model_writer_;
+};
+
+}  // namespace meshsense::linkmon
