@@ -14,7 +14,7 @@ MESHSENSE_PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev         # tests and benchmarks
   libpagmo-dev                                       # optimiser peers for meshsense-lab optimizers
   python3 python3-numpy python3-scipy python3-matplotlib  # benchmark peer (scipy) and report pictures
-  iproute2 nftables util-linux procps                # emulated mesh (namespaces, drops), unshare
+  iproute2 nftables util-linux procps iputils-ping   # emulated mesh (namespaces, drops), unshare, ping
   openssl                                            # DDS Security certificates
   clang-format clang libclang-rt-14-dev              # format check, libFuzzer
   nodejs npm                                         # independent MAVLink implementation for interop tests

@@ -1,0 +1,10 @@
+# Emulated mesh for simulated missions and soak tests: network namespaces, a bridge, nftables
+# drops. Runs ip(8) and nft(8); needs root (or CAP_NET_ADMIN and CAP_SYS_ADMIN).
+meshsense_library(netns
+  SOURCES command.cc mesh.cc)
+
+meshsense_test(netns_test
+  SOURCES test/mesh_test.cc
+  DEPS meshsense::netns
+  LABELS integration
+  TIMEOUT 120)
