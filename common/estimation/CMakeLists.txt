@@ -1,1 +1,11 @@
-# estimation: see the issue that builds it.
+# Estimation core (issue 3): EKF, UKF, particle filter, bearings-only filters, Ceres batch smoother,
+# consistency and Cramer-Rao bounds, measurement simulator. Eigen and Ceres only: no DDS, no I/O.
+meshsense_library(estimation
+  SOURCES estimator.cc ekf.cc ukf.cc pf.cc bearings.cc batch.cc consistency.cc simulate.cc
+  PUBLIC_DEPS meshsense::models Eigen3::Eigen Ceres::ceres)
+
+meshsense_test(estimation_test
+  SOURCES test/filters_test.cc test/batch_test.cc test/consistency_test.cc test/simulate_test.cc
+          test/bearings_test.cc
+  DEPS meshsense::estimation
+  LABELS unit)

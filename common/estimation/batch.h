@@ -1,0 +1,118 @@
+#pragma once
+/// Batch (smoothing) estimate of one stationary RSSI emitter: all of its measurements at once as
+/// a nonlinear least-squares problem on Ceres (thesis ch. 5.2.1, "a batch estimator that processes
+/// all of the measurements simultaneously"):
+///   min over x = [x, y, kappa, alpha] of
+///     1/2 sum_i rho(((h(x, s_i) - z_i) / sigma_i)^2) + 1/2 |S (x - x0)|^2,   S^T S = P0^-1,
+/// with alpha bounded, an optional robust loss rho, and the covariance of the solution from
+/// ceres::Covariance (falling back to the regularised inverse of J^T J when that fails).
+///
+/// Measurements may arrive in any order and more than once: each (vehicle, seq) counts once, and
+/// Solve() sorts by (vehicle, seq), so the result does not depend on arrival order (bit for bit).
+/// This is how late and backfilled data are absorbed. No DDS, no I/O; Solve() never throws.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <unordered_set>
+#include <vector>
+
+#include "common/estimation/batch_cost.h"
+#include "common/estimation/estimator.h"
+
+namespace meshsense::estimation {
+
+struct BatchOptions {
+  Mat4 p0 = RssiTuning::Thesis().p0;  ///< prior covariance (square-root-information residual)
+  bool use_prior = true;
+  double r_db2 = 9.0;      ///< default measurement variance [dB^2]
+  double alpha_min = 1.0;  ///< bounds on the path-loss exponent
+  double alpha_max = 8.0;
+  RobustLoss loss = RobustLoss::kNone;
+  double loss_scale = 2.0;  ///< robust loss scale [sigmas]
+  /// true: one residual block for all measurements (RssiBatchCost); false: one RssiResidual per
+  /// measurement (with ceres::HuberLoss/CauchyLoss for a robust loss). Same objective.
+  bool single_block = true;
+  int max_iterations = 50;
+  double function_tolerance = 1e-8;
+  double gradient_tolerance = 1e-10;
+  double parameter_tolerance = 1e-8;
+  bool compute_covariance = true;
+};
+
+struct BatchSummary {
+  /// kOk; kNoConvergence (iteration limit, estimate usable); kRankDeficient (estimate fine,
+  /// covariance from the fallback); kNotInitialized (nothing to solve); kNumericalFailure (the
+  /// solver's result was unusable: mean and covariance are the previous solution's).
+  Status status = Status::kNotInitialized;
+  Vec4 mean = Vec4::Zero();
+  Mat4 covariance = Mat4::Zero();
+  bool covariance_valid = false;
+  bool covariance_fallback = false;
+  int measurements = 0;
+  int iterations = 0;
+  double initial_cost = 0;
+  double final_cost = 0;
+  std::string message;  ///< Ceres's termination message
+};
+
+class BatchSmoother {
+ public:
+  enum class AddResult { kAdded, kDuplicate, kInvalid };
+
+  explicit BatchSmoother(const BatchOptions& options = {});
+  ~BatchSmoother();
+  BatchSmoother(const BatchSmoother&) = delete;
+  BatchSmoother& operator=(const BatchSmoother&) = delete;
+
+  /// Adds one measurement: kAdded if (vehicle, seq) is new and the values are valid, kDuplicate if
+  /// that key was seen before (the new copy is dropped), kInvalid for NaN/inf/out-of-range values.
+  AddResult Add(const RssiMeasurement& m);
+  bool Contains(uint32_t vehicle, uint64_t seq) const;
+
+  /// Prior mean x0 (and covariance; the options' P0 if omitted). kInvalidInput if not valid.
+  Status SetPrior(const Vec4& mean);
+  Status SetPrior(const Vec4& mean, const Mat4& cov);
+  /// Where the next Solve() starts. Default: the previous solution, else the prior mean.
+  Status SetInitialGuess(const Vec4& x);
+
+  BatchSummary Solve();
+
+  const BatchSummary& last() const { return last_; }
+  size_t size() const { return meas_.size(); }
+  int64_t duplicates() const { return duplicates_; }
+  int64_t invalid() const { return invalid_; }
+  const BatchOptions& options() const { return options_; }
+  /// Forgets all measurements (keeps the prior).
+  void Clear();
+
+ private:
+  struct Key {
+    uint32_t vehicle;
+    uint64_t seq;
+    bool operator==(const Key& o) const { return vehicle == o.vehicle && seq == o.seq; }
+  };
+  struct KeyHash {
+    size_t operator()(const Key& k) const;
+  };
+  void PrepareArrays();
+  bool ComputeCovariance(void* problem, double* x, Mat4* cov, bool* fallback);
+  Mat4 InformationMatrix(const Vec4& x) const;
+
+  BatchOptions options_;
+  std::vector<RssiMeasurement> meas_;
+  std::unordered_set<Key, KeyHash> keys_;
+  bool sorted_ = true;
+  // Structure-of-arrays copy of the sorted measurements for the cost function.
+  std::vector<double> sx_, sy_, sz_, z_, w_;
+  Vec4 prior_mean_ = Vec4(0, 0, models::kKappaTruth, models::kAlphaTruth);
+  Mat4 prior_cov_;
+  bool has_prior_mean_ = false;
+  Vec4 guess_ = Vec4::Zero();
+  bool has_guess_ = false;
+  BatchSummary last_;
+  int64_t duplicates_ = 0;
+  int64_t invalid_ = 0;
+};
+
+}  // namespace meshsense::estimation

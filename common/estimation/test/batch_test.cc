@@ -1,0 +1,244 @@
+// Ceres batch smoother: Jacobians against automatic and numeric differentiation, truth from
+// noiseless data, order independence, duplicate rejection, invalid input.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <vector>
+
+#include <ceres/autodiff_cost_function.h>
+#include <gtest/gtest.h>
+
+#include "common/estimation/batch.h"
+#include "common/estimation/batch_cost.h"
+#include "common/estimation/random.h"
+#include "common/estimation/simulate.h"
+
+namespace meshsense::estimation {
+namespace {
+
+const Vec4 kTruth(120.0, -80.0, models::kKappaTruth, models::kAlphaTruth);
+
+std::vector<RssiMeasurement> Flight(double sigma_db, uint64_t seed, double duration_s = 300) {
+  Rng rng(seed);
+  WaypointOptions wo;
+  wo.center = kTruth.head<2>();
+  const Trajectory tr = WaypointPattern(wo, models::Pose2{-300, 200, 0.5}, duration_s, 0.2, rng);
+  BeaconOptions bo;
+  bo.sigma_db = sigma_db;
+  bo.vehicle = 3;
+  return SimulateBeacons(tr, kTruth, bo, rng);
+}
+
+TEST(BatchCost, AnalyticJacobiansMatchAutomaticDifferentiation) {
+  const std::vector<Vec3> sensors = {
+      {-200, 310, 100}, {0, 0, 100}, {120, -80, 100}, {700, 10, 120}, {5, -600, 100}};
+  const double x[4] = {123.0, -45.0, 10.6, 3.48};
+  const double* params[1] = {x};
+  std::vector<double> sx, sy, sz, z, w;
+  for (const Vec3& s : sensors) {
+    sx.push_back(s[0]);
+    sy.push_back(s[1]);
+    sz.push_back(s[2]);
+    z.push_back(-70.0 + s[0] * 0.01);
+    w.push_back(1.0 / 3.0);
+  }
+  const int n = static_cast<int>(sensors.size());
+  RssiBatchCost batch(sx.data(), sy.data(), sz.data(), z.data(), w.data(), n);
+  std::vector<double> rb(n), jb(4 * n);
+  double* jbs[1] = {jb.data()};
+  ASSERT_TRUE(batch.Evaluate(params, rb.data(), jbs));
+  for (int i = 0; i < n; ++i) {
+    ceres::AutoDiffCostFunction<RssiResidualFunctor, 1, 4> ad(
+        new RssiResidualFunctor{z[i], sx[i], sy[i], sz[i], w[i]});
+    RssiResidual an(z[i], sensors[i], 3.0);
+    double ra = 0, rn = 0, ja[4], jn[4];
+    double* jas[1] = {ja};
+    double* jns[1] = {jn};
+    ASSERT_TRUE(ad.Evaluate(params, &ra, jas));
+    ASSERT_TRUE(an.Evaluate(params, &rn, jns));
+    EXPECT_NEAR(rn, ra, 1e-12);
+    EXPECT_NEAR(rb[i], ra, 1e-12);
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_NEAR(jn[k], ja[k], 1e-12 * std::max(1.0, std::abs(ja[k]))) << i << " " << k;
+      EXPECT_NEAR(jb[4 * i + k], ja[k], 1e-12 * std::max(1.0, std::abs(ja[k]))) << i << " " << k;
+    }
+  }
+}
+
+TEST(BatchCost, RobustJacobiansMatchNumericDifferentiation) {
+  std::vector<double> sx = {-200, 0, 300, 50}, sy = {310, 0, 40, -500}, sz = {100, 100, 100, 120};
+  std::vector<double> z = {-95, -40, -62, -130}, w = {1.0 / 3, 1.0 / 3, 1.0 / 3, 1.0 / 3};
+  const double x0[4] = {123.0, -45.0, 10.6, 3.48};
+  for (RobustLoss loss : {RobustLoss::kHuber, RobustLoss::kCauchy}) {
+    RssiBatchCost cost(sx.data(), sy.data(), sz.data(), z.data(), w.data(), 4, loss, 1.5);
+    double r[4], j[16];
+    const double* p[1] = {x0};
+    double* js[1] = {j};
+    ASSERT_TRUE(cost.Evaluate(p, r, js));
+    for (int k = 0; k < 4; ++k) {
+      double xp[4], xm[4];
+      std::copy(x0, x0 + 4, xp);
+      std::copy(x0, x0 + 4, xm);
+      const double h = 1e-6 * std::max(1.0, std::abs(x0[k]));
+      xp[k] += h;
+      xm[k] -= h;
+      double rp[4], rm[4];
+      const double* pp[1] = {xp};
+      const double* pm[1] = {xm};
+      cost.Evaluate(pp, rp, nullptr);
+      cost.Evaluate(pm, rm, nullptr);
+      for (int i = 0; i < 4; ++i) {
+        const double num = (rp[i] - rm[i]) / (2 * h);
+        EXPECT_NEAR(j[4 * i + k], num, 1e-6 * std::max(1.0, std::abs(num))) << i << " " << k;
+      }
+    }
+    // 1/2 |r|^2 is 1/2 sum rho(e^2).
+    RssiBatchCost plain(sx.data(), sy.data(), sz.data(), z.data(), w.data(), 4);
+    double e[4];
+    plain.Evaluate(p, e, nullptr);
+    for (int i = 0; i < 4; ++i) {
+      const double s = e[i] * e[i], c2 = 1.5 * 1.5;
+      const double rho = loss == RobustLoss::kHuber ? (s <= c2 ? s : 2 * 1.5 * std::sqrt(s) - c2)
+                                                    : c2 * std::log1p(s / c2);
+      EXPECT_NEAR(r[i] * r[i], rho, 1e-12 * std::max(1.0, rho));
+    }
+  }
+}
+
+TEST(BatchSmoother, RecoversTruthFromNoiselessData) {
+  BatchOptions o;
+  o.use_prior = false;
+  BatchSmoother b(o);
+  for (const auto& m : Flight(0.0, 7)) ASSERT_EQ(b.Add(m), BatchSmoother::AddResult::kAdded);
+  ASSERT_GT(b.size(), 1000u);
+  ASSERT_EQ(b.SetInitialGuess(Vec4(kTruth[0] + 150, kTruth[1] - 120, 9.0, 3.0)), Status::kOk);
+  const BatchSummary s = b.Solve();
+  ASSERT_TRUE(s.status == Status::kOk || s.status == Status::kNoConvergence) << s.message;
+  EXPECT_NEAR(s.mean[0], kTruth[0], 1e-4);
+  EXPECT_NEAR(s.mean[1], kTruth[1], 1e-4);
+  EXPECT_NEAR(s.mean[2], kTruth[2], 1e-5);
+  EXPECT_NEAR(s.mean[3], kTruth[3], 1e-6);
+  EXPECT_LT(s.final_cost, 1e-12);
+}
+
+TEST(BatchSmoother, WithThesisPriorAndNoiseIsCloseToTruth) {
+  BatchSmoother b;
+  for (const auto& m : Flight(models::kSigmaDb, 8)) b.Add(m);
+  ASSERT_EQ(b.SetPrior(Vec4(kTruth[0] - 100, kTruth[1] + 100, 11.5, 3.5)), Status::kOk);
+  const BatchSummary s = b.Solve();
+  ASSERT_EQ(s.status, Status::kOk) << s.message;
+  ASSERT_TRUE(s.covariance_valid);
+  EXPECT_FALSE(s.covariance_fallback);
+  const double err = (s.mean - kTruth).head<2>().norm();
+  const double sd = std::sqrt(s.covariance(0, 0) + s.covariance(1, 1));
+  EXPECT_LT(err, 5 * sd);
+  EXPECT_LT(err, 20.0);
+}
+
+TEST(BatchSmoother, OrderIndependentAndDropsDuplicates) {
+  auto ms = Flight(models::kSigmaDb, 9);
+  BatchSmoother a, b;
+  for (const auto& m : ms) ASSERT_EQ(a.Add(m), BatchSmoother::AddResult::kAdded);
+  // Shuffled, with every 10th measurement delivered twice (the second copy with other values).
+  Rng rng(3);
+  std::vector<size_t> idx(ms.size());
+  std::iota(idx.begin(), idx.end(), 0);
+  for (size_t i = idx.size() - 1; i > 0; --i) std::swap(idx[i], idx[rng.Next() % (i + 1)]);
+  int dup = 0;
+  for (size_t k = 0; k < idx.size(); ++k) {
+    ASSERT_EQ(b.Add(ms[idx[k]]), BatchSmoother::AddResult::kAdded);
+    if (k % 10 == 0) {
+      RssiMeasurement copy = ms[idx[k]];
+      copy.rssi_dbm += 20;
+      EXPECT_EQ(b.Add(copy), BatchSmoother::AddResult::kDuplicate);
+      ++dup;
+    }
+  }
+  EXPECT_EQ(b.size(), a.size());
+  EXPECT_EQ(b.duplicates(), dup);
+  EXPECT_TRUE(b.Contains(3, ms[5].seq));
+  EXPECT_FALSE(b.Contains(4, ms[5].seq));
+  const Vec4 prior(0, 0, 11.5, 3.5);
+  a.SetPrior(prior);
+  b.SetPrior(prior);
+  const BatchSummary sa = a.Solve(), sb = b.Solve();
+  ASSERT_EQ(sa.status, Status::kOk);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(sa.mean[i], sb.mean[i]);  // bit for bit
+  EXPECT_EQ(sa.covariance, sb.covariance);
+}
+
+TEST(BatchSmoother, OneBlockEqualsOneBlockPerMeasurement) {
+  auto ms = Flight(models::kSigmaDb, 10, 120);
+  for (RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
+    BatchOptions o1, o2;
+    o1.loss = o2.loss = loss;
+    o2.single_block = false;
+    o1.function_tolerance = o2.function_tolerance = 1e-14;
+    o1.parameter_tolerance = o2.parameter_tolerance = 1e-14;
+    BatchSmoother a(o1), b(o2);
+    for (const auto& m : ms) {
+      a.Add(m);
+      b.Add(m);
+    }
+    a.SetPrior(Vec4(50, -50, 11.5, 3.5));
+    b.SetPrior(Vec4(50, -50, 11.5, 3.5));
+    const BatchSummary sa = a.Solve(), sb = b.Solve();
+    ASSERT_TRUE(sa.status == Status::kOk || sa.status == Status::kNoConvergence) << sa.message;
+    ASSERT_TRUE(sb.status == Status::kOk || sb.status == Status::kNoConvergence) << sb.message;
+    EXPECT_NEAR(sa.final_cost, sb.final_cost, 1e-8 * sa.final_cost);
+    EXPECT_NEAR((sa.mean - sb.mean).head<2>().norm(), 0, 1e-3);
+  }
+}
+
+TEST(BatchSmoother, RejectsInvalidMeasurements) {
+  BatchSmoother b;
+  RssiMeasurement m;
+  m.sensor = Vec3(0, 0, 100);
+  m.rssi_dbm = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(b.Add(m), BatchSmoother::AddResult::kInvalid);
+  m.rssi_dbm = -60;
+  m.sensor[0] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(b.Add(m), BatchSmoother::AddResult::kInvalid);
+  m.sensor[0] = 0;
+  m.r_db2 = -1;
+  EXPECT_EQ(b.Add(m), BatchSmoother::AddResult::kInvalid);
+  m.r_db2 = 0;
+  m.rssi_dbm = 900;
+  EXPECT_EQ(b.Add(m), BatchSmoother::AddResult::kInvalid);
+  EXPECT_EQ(b.invalid(), 4);
+  EXPECT_EQ(b.size(), 0u);
+  Mat4 bad = Mat4::Identity();
+  bad(2, 2) = 0;
+  EXPECT_EQ(b.SetPrior(Vec4::Zero(), bad), Status::kInvalidInput);
+  EXPECT_EQ(b.SetInitialGuess(Vec4(std::nan(""), 0, 0, 0)), Status::kInvalidInput);
+  // Only the prior: the solution is the prior mean.
+  ASSERT_EQ(b.SetPrior(Vec4(5, 6, 11.5, 3.5)), Status::kOk);
+  const BatchSummary s = b.Solve();
+  EXPECT_EQ(s.status, Status::kOk) << s.message;
+  EXPECT_NEAR(s.mean[0], 5, 1e-6);
+}
+
+TEST(BatchSmoother, RankDeficientCovarianceFallsBack) {
+  // No prior and every measurement from one point: only one combination is observable.
+  BatchOptions o;
+  o.use_prior = false;
+  BatchSmoother b(o);
+  Rng rng(1);
+  for (uint64_t i = 0; i < 50; ++i) {
+    RssiMeasurement m;
+    m.seq = i;
+    m.sensor = Vec3(0, 0, 100);
+    m.rssi_dbm = SimulateRssi(kTruth, m.sensor, 1.0, false, rng);
+    b.Add(m);
+  }
+  b.SetInitialGuess(kTruth);
+  const BatchSummary s = b.Solve();
+  EXPECT_TRUE(s.mean.allFinite());
+  EXPECT_TRUE(s.covariance_valid);
+  EXPECT_TRUE(s.covariance_fallback);
+  EXPECT_EQ(s.status, Status::kRankDeficient);
+}
+
+}  // namespace
+}  // namespace meshsense::estimation
