@@ -1,0 +1,115 @@
+#pragma once
+/// Modified mutual information (thesis Problem 2, eq. 2.12 with R~^-1 = beta R^-1; MODELS.md
+/// "Information utility") of candidate trajectories, for RSSI emitters and bearings-only targets,
+/// with perfect, direct or multi-hop communication.
+///
+/// Timing: vehicle n starts at s_0^n and measures every target at the end of each step,
+/// s_t^n = f(s_{t-1}^n, u_t^n), t = 1..T; beta_t^n is the best-route delivery probability from
+/// every listed vehicle's position at step t (routes relay through any listed vehicle; base at
+/// Scenario::base). One filter per target, linearised at the open-loop mean mu_t:
+///   J = sum_targets sum_t 1/2 (log det M_t^+ - log det M_t^-),
+///   M_t^+ = M_t^- + sum_n beta_t^n H^T R^-1 H.
+///
+/// The fast evaluator runs the filter in covariance form and applies the vehicles' measurements of
+/// a step one at a time: the scalar innovation variances d_n are the LDL^T (Cholesky) factors of
+/// the step's innovation covariance, so log det M^+ - log det M^- = sum_n log(1 + beta_n h_n P
+/// h_n^T) exactly (matrix determinant lemma), without inverting a matrix. ReferenceUtility() is the
+/// literal information-form computation with Cholesky log-determinants; tests hold the two equal.
+
+#include <string>
+#include <vector>
+
+#include "common/models/link.h"
+#include "common/planning/scenario.h"
+
+namespace meshsense::planning {
+
+/// A breakdown of the utility of one set of plans.
+struct UtilityDetails {
+  double utility = 0;
+  std::vector<double> per_target;
+  std::vector<std::vector<double>> beta;  ///< [listed vehicle][step t-1]
+  std::vector<std::vector<int>> hops;     ///< hops on the best route, -1 when unreachable
+};
+
+/// Incremental evaluator over a list of vehicles (priority order). Planners set the fixed
+/// vehicles' plans once (SetPlan caches their positions, Jacobian rows and mutual links) and then
+/// score many candidates for one vehicle with EvaluateCandidate, which allocates nothing.
+class UtilityEvaluator {
+ public:
+  UtilityEvaluator() = default;
+
+  /// Prepares for the vehicles `listed` (indices into s.vehicles in priority order; empty: all),
+  /// each flying straight. Returns "" or why the scenario cannot be evaluated (see Validate).
+  std::string Init(const Scenario& s, const std::vector<int>& listed = {});
+
+  int slots() const { return n_; }
+  int steps() const { return steps_; }
+  const Scenario& scenario() const { return s_; }
+  /// The index into scenario().vehicles of slot k.
+  int vehicle(int k) const { return listed_[k]; }
+  const double* plan(int k) const { return &plans_[k * kMaxSteps]; }
+
+  /// Sets slot k's turn rates u[0..steps-1] (not clamped).
+  void SetPlan(int k, const double* u);
+  /// Sets every slot's plan from a plan indexed like scenario().vehicles.
+  void SetPlans(const Plan& by_vehicle);
+
+  /// J of the current plans.
+  double Evaluate();
+  /// J with slot k flying u instead of its current plan; the other slots keep theirs.
+  double EvaluateCandidate(int k, const double* u);
+  /// The current plans' utility per target, delivery probabilities and route lengths.
+  UtilityDetails Details();
+
+  /// Position of slot k at the end of step t+1 (t = 0..steps-1) under the current plan.
+  const Vec3& position(int k, int t) const { return pos_[k * kMaxSteps + t]; }
+
+ private:
+  void ComputeRows(int k, const Vec3* pos, Vec4* rows) const;  // rows[j * kMaxSteps + t]
+  void ComputeFixedLinks();                                    // all pairs, current plans
+  void ComputeBetas(int cand, const Vec3* cand_pos, double* beta, int* via = nullptr) const;
+  double RunFilters(int cand, const Vec4* cand_rows, const double* beta, double* per_target) const;
+
+  Scenario s_;
+  std::vector<int> listed_;
+  int n_ = 0;
+  int steps_ = 0;
+  int targets_ = 0;
+  double max_range_ = 0;
+  std::vector<double> plans_;  // [k][t]
+  std::vector<Vec3> pos_;      // [k][t]
+  std::vector<Vec4> rows_;     // [k][j][t]: H / sigma * sqrt(measurements per step)
+  std::vector<Vec4> means_;    // [j][t]
+  std::vector<double> links_;  // [t][a][b], node 0 = base, node k+1 = slot k
+  std::vector<double> beta_;   // [t][k] for the current plans
+  // Scratch for candidates (sized once in Init).
+  std::vector<Vec3> cand_pos_;
+  std::vector<Vec4> cand_rows_;
+  std::vector<double> cand_beta_;
+  bool dirty_ = true;  // beta_ needs recomputing
+  // Multi-hop candidates: routes of the other slots avoiding slot others_cand_, and their
+  // all-pairs best relay products, so a candidate's routes cost O(N^2) per step.
+  void PrepareOthers(int cand);
+  std::vector<double> others_beta_;  // [t][k]
+  std::vector<double> others_apsp_;  // [t][a][b], slots only
+  int others_cand_ = -1;
+  bool others_dirty_ = true;
+};
+
+/// Convenience: J of a plan (indexed like s.vehicles) over all vehicles; details if asked.
+/// Returns NaN and sets *error if the scenario or plan is invalid.
+double EvaluatePlan(const Scenario& s, const Plan& plan, UtilityDetails* details = nullptr,
+                    std::string* error = nullptr);
+
+/// The literal information-form computation of MODELS.md (M^- by inversion of the predicted
+/// covariance, log det by Cholesky of M^+ and M^-, routes by RouteSolver::Solve): slow, for tests.
+double ReferenceUtility(const Scenario& s, const Plan& plan,
+                        std::vector<double>* per_target = nullptr);
+
+/// Delivery probabilities beta_t^n of the listed vehicles at the given positions
+/// (positions[k], k = 0..count-1), per the scenario's communication model.
+void DeliveryProbabilities(const Scenario& s, const Vec3* positions, int count, double* beta,
+                           int* hops = nullptr);
+
+}  // namespace meshsense::planning

@@ -1,0 +1,95 @@
+// Benchmarks of the planning core (issue 4): one utility evaluation of a candidate trajectory and
+// one full hierarchical planning epoch at the default GA budget.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <vector>
+
+#include "common/planning/planner.h"
+#include "common/planning/rng.h"
+#include "common/planning/utility.h"
+
+namespace meshsense {
+namespace {
+
+using planning::Comm;
+using planning::Rng;
+using planning::Scenario;
+
+// Vehicles 200-700 m from the base with the thesis's airframes, RSSI emitters with the thesis's
+// P0 within 900 m, 10 steps of 1 s; multi-hop routes when there is more than one vehicle.
+Scenario BenchScenario(int vehicles, int targets, uint64_t seed) {
+  Rng rng(seed);
+  Scenario s;
+  s.comm = vehicles > 1 ? Comm::kMultihop : Comm::kDirect;
+  s.steps = 10;
+  s.measurements_per_step = 5;
+  for (int n = 0; n < vehicles; ++n) {
+    planning::VehicleState v;
+    const double r = rng.Uniform(200, 700), a = rng.Uniform(-M_PI, M_PI);
+    v.x_m = r * std::cos(a);
+    v.y_m = r * std::sin(a);
+    v.z_m = n % 2 ? 120 : 100;
+    v.psi_rad = rng.Uniform(-M_PI, M_PI);
+    v.v0_mps = n % 2 ? 14 : 18;
+    v.omega_max_rps = (n % 2 ? 23.2 : 18.0) * M_PI / 180;
+    s.vehicles.push_back(v);
+  }
+  for (int j = 0; j < targets; ++j) {
+    planning::TargetPrior t;
+    t.mean = planning::Vec4(rng.Uniform(-900, 900), rng.Uniform(-900, 900), 11.5, 3.5);
+    t.cov = planning::Vec4(2e4, 2e4, 1e-7, 2e-4).asDiagonal();
+    s.targets.push_back(t);
+  }
+  return s;
+}
+
+// One candidate trajectory of the last vehicle, the others fixed (the planner's inner loop).
+void BM_UtilityEval(benchmark::State& state) {
+  const int vehicles = static_cast<int>(state.range(0));
+  const int targets = static_cast<int>(state.range(1));
+  const Scenario s = BenchScenario(vehicles, targets, 1);
+  planning::UtilityEvaluator ev;
+  if (!ev.Init(s).empty()) {
+    state.SkipWithError("bad scenario");
+    return;
+  }
+  Rng rng(2);
+  for (int k = 0; k + 1 < vehicles; ++k) {
+    std::vector<double> u(s.steps);
+    for (double& x : u) x = rng.Uniform(-0.3, 0.3);
+    ev.SetPlan(k, u.data());
+  }
+  constexpr int kCandidates = 64;
+  std::vector<std::vector<double>> cands(kCandidates, std::vector<double>(s.steps));
+  const double w = s.vehicles.back().omega_max_rps;
+  for (auto& c : cands)
+    for (double& x : c) x = rng.Uniform(-w, w);
+  int i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(ev.EvaluateCandidate(vehicles - 1, cands[i].data()));
+    i = (i + 1) % kCandidates;
+  }
+}
+BENCHMARK(BM_UtilityEval)->Args({1, 1})->Args({1, 3})->Args({3, 3})->Args({4, 1});
+
+// A full hierarchical epoch at the default budget (GaOptions: 5000 evaluations per vehicle, 5x
+// the thesis's 1000), 3 emitters, multi-hop.
+void BM_PlanEpoch(benchmark::State& state) {
+  const int vehicles = static_cast<int>(state.range(0));
+  const Scenario s = BenchScenario(vehicles, 3, 3);
+  planning::PlannerOptions o;
+  uint64_t seed = 1;
+  int evaluations = 0;
+  for (auto _ : state) {
+    o.ga.seed = seed++;
+    planning::PlanResult r = planning::PlanEpoch(s, o);
+    evaluations = r.evaluations;
+    benchmark::DoNotOptimize(r.utility);
+  }
+  state.counters["evaluations"] = evaluations;
+}
+BENCHMARK(BM_PlanEpoch)->Arg(3)->Arg(4)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace meshsense
