@@ -20,9 +20,11 @@
 namespace meshsense::dds {
 
 struct EndpointOptions {
-  std::string topic;      ///< topic name; empty: TopicTraits<T>::kName
-  std::string profile;    ///< XML data_writer/data_reader profile; empty: TopicTraits<T>::kName
-  std::string partition;  ///< DDS partition ("" = default)
+  std::string topic;    ///< topic name; empty: TopicTraits<T>::kName
+  std::string profile;  ///< XML data_writer/data_reader profile; empty: TopicTraits<T>::kName
+  /// DDS partition; empty: the topic's own (NodePartition(node_id) for writers and
+  /// kAllNodesPartition for readers of per-node topics, the default partition otherwise).
+  std::string partition;
 
   static EndpointOptions Topic(std::string name) {
     EndpointOptions o;
@@ -38,7 +40,10 @@ class Writer {
     const std::string topic_name = o.topic.empty() ? TopicTraits<T>::kName : o.topic;
     const std::string profile = o.profile.empty() ? TopicTraits<T>::kName : o.profile;
     auto* topic = p.topic(topic_name, new typename TopicTraits<T>::PubSubType());
-    publisher_ = p.publisher(o.partition);
+    std::string partition = o.partition;
+    if (partition.empty() && TopicTraits<T>::kPerNode)
+      partition = NodePartition(p.options().node_id);
+    publisher_ = p.publisher(partition);
     writer_ = publisher_->create_datawriter_with_profile(topic, profile);
     if (!writer_)
       throw std::runtime_error("cannot create a DDS writer for '" + topic_name +
@@ -75,7 +80,9 @@ class Reader {
     const std::string topic_name = o.topic.empty() ? TopicTraits<T>::kName : o.topic;
     const std::string profile = o.profile.empty() ? TopicTraits<T>::kName : o.profile;
     auto* topic = p.topic(topic_name, new typename TopicTraits<T>::PubSubType());
-    subscriber_ = p.subscriber(o.partition);
+    std::string partition = o.partition;
+    if (partition.empty() && TopicTraits<T>::kPerNode) partition = kAllNodesPartition;
+    subscriber_ = p.subscriber(partition);
     reader_ = subscriber_->create_datareader_with_profile(topic, profile);
     if (!reader_)
       throw std::runtime_error("cannot create a DDS reader for '" + topic_name +

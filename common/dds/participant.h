@@ -28,6 +28,8 @@ namespace meshsense::dds {
 /// Where and how a participant talks. Read from the `dds:` section of a service config.
 struct DdsOptions {
   uint32_t domain_id = 0;
+  /// The node this participant speaks for (its per-node topics go to partition "n<node_id>").
+  uint32_t node_id = 0;
   std::string profiles_file;  ///< empty: DefaultProfilesFile()
   std::string participant_profile = "meshsense_participant";
   std::string name = "meshsense";

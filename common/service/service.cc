@@ -45,6 +45,7 @@ Service::Service(const ServiceSpec& spec, Config config, uint32_t node_id, std::
   const std::string clock = config_.GetChoice("clock", "system", {"system", "sim"});
   auto dds_options = dds::DdsOptions::FromConfig(config_.Section("dds"));
   dds_options.name = "meshsense-" + spec_.name + "-" + std::to_string(node_id_);
+  dds_options.node_id = node_id_;
   if (spec_.dds) participant_ = std::make_unique<dds::Participant>(dds_options);
   if (clock == "sim") {
     if (!participant_) config_.Fail("clock", "'sim' needs DDS");
