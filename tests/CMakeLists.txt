@@ -2,4 +2,5 @@
 meshsense_library(test_support
   SOURCES support/process.cc
   PUBLIC_DEPS Threads::Threads)
+target_compile_definitions(meshsense_test_support PRIVATE MESHSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_subdirectory(integration)

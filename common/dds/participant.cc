@@ -36,6 +36,23 @@ DdsOptions DdsOptions::FromConfig(const Config& c) {
   o.security_key = s.Get<std::string>("private_key", "");
   o.security_governance = s.Get<std::string>("governance", "");
   o.security_permissions = s.Get<std::string>("permissions", "");
+  o.security_crl = s.Get<std::string>("crl", "");
+  const bool any = !o.security_ca.empty() || !o.security_cert.empty() || !o.security_key.empty() ||
+                   !o.security_governance.empty() || !o.security_permissions.empty();
+  if (any) {
+    for (const auto& [key, value] :
+         {std::pair<const char*, const std::string*>{"ca", &o.security_ca},
+          {"certificate", &o.security_cert},
+          {"private_key", &o.security_key},
+          {"governance", &o.security_governance},
+          {"permissions", &o.security_permissions}}) {
+      if (value->empty()) s.Fail(key, "is required when DDS Security is configured");
+      if (!std::filesystem::exists(*value))
+        s.Fail(key, "names a file that does not exist: " + *value);
+    }
+    if (!o.security_crl.empty() && !std::filesystem::exists(o.security_crl))
+      s.Fail("crl", "names a file that does not exist: " + o.security_crl);
+  }
   for (const auto& a : o.interfaces)
     if (!IPLocator::isIPv4(a)) c.Fail("interfaces", "'" + a + "' is not an IPv4 address");
   return o;
@@ -144,11 +161,15 @@ fdds::DomainParticipantQos MakeParticipantQos(const DdsOptions& o) {
   }
   if (!o.security_ca.empty()) {
     auto& p = qos.properties().properties();
-    auto file = [](const std::string& f) { return "file:" + f; };
+    auto file = [](const std::string& f) {
+      return "file://" + std::filesystem::absolute(f).string();
+    };
     p.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
     p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", file(o.security_ca));
     p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", file(o.security_cert));
     p.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", file(o.security_key));
+    if (!o.security_crl.empty())
+      p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_crl", file(o.security_crl));
     p.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
     p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca", file(o.security_ca));
     p.emplace_back("dds.sec.access.builtin.Access-Permissions.governance",

@@ -47,6 +47,8 @@ struct DdsOptions {
   uint32_t max_initial_peers = 48;
   /// DDS Security (issue 8): all paths empty means off.
   std::string security_ca, security_cert, security_key, security_governance, security_permissions;
+  /// Certificate revocation list (optional).
+  std::string security_crl;
 
   /// Reads the `dds:` section (validating every key).
   static DdsOptions FromConfig(const Config& dds_section);

@@ -33,7 +33,12 @@ std::string BinDir() {
 
 std::string SourceDir() {
   const char* d = std::getenv("MESHSENSE_SOURCE_DIR");
-  return d ? d : ".";
+  if (d && *d) return d;
+#ifdef MESHSENSE_SOURCE_DIR
+  return MESHSENSE_SOURCE_DIR;
+#else
+  return ".";
+#endif
 }
 
 std::string MakeTempDir(const std::string& tag) {

@@ -1,1 +1,9 @@
-# security integration tests.
+meshsense_executable(meshsense-secprobe
+  SOURCES secprobe.cc
+  DEPS meshsense::dds CLI11::CLI11)
+
+meshsense_test(security_test
+  SOURCES security_test.cc
+  DEPS meshsense::test_support
+  LABELS security
+  TIMEOUT 300)
