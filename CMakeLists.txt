@@ -40,3 +40,10 @@ add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(services)
 add_subdirectory(tests)
+
+# cmake --install: binaries (meshsense_executable), the QoS profiles, units and docs.
+install(FILES deploy/qos/meshsense.xml DESTINATION ${CMAKE_INSTALL_DATADIR}/meshsense/qos)
+install(DIRECTORY deploy/systemd/ DESTINATION lib/systemd/system FILES_MATCHING PATTERN "*.service" PATTERN "*.target")
+install(DIRECTORY deploy/scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/meshsense/scenarios OPTIONAL)
+install(PROGRAMS deploy/security/make-pki DESTINATION ${CMAKE_INSTALL_DATADIR}/meshsense/security)
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})

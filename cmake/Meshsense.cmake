@@ -16,14 +16,17 @@ function(meshsense_library name)
   target_link_libraries(meshsense_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
 endfunction()
 
-# meshsense_executable(NAME SOURCES ... DEPS ...): binary NAME in build/bin.
+# meshsense_executable(NAME SOURCES ... DEPS ... [TEST_TOOL]): binary NAME in build/bin, installed
+# by `cmake --install` unless it is a TEST_TOOL.
 function(meshsense_executable name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "TEST_TOOL" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_compile_options(${name} PRIVATE ${MESHSENSE_WARNINGS})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${MESHSENSE_BIN_DIR})
-  install(TARGETS ${name} RUNTIME DESTINATION bin)
+  if(NOT ARG_TEST_TOOL)
+    install(TARGETS ${name} RUNTIME DESTINATION bin)
+  endif()
 endfunction()
 
 # meshsense_test(NAME SOURCES ... DEPS ... LABELS unit [TIMEOUT s]): a GoogleTest binary whose

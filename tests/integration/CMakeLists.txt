@@ -1,9 +1,11 @@
 meshsense_executable(meshsense-topic-probe
   SOURCES topic_probe.cc
-  DEPS meshsense::dds CLI11::CLI11)
+  DEPS meshsense::dds CLI11::CLI11
+  TEST_TOOL)
 meshsense_executable(meshsense-probe
   SOURCES probe_service.cc
-  DEPS meshsense::service)
+  DEPS meshsense::service
+  TEST_TOOL)
 
 meshsense_test(foundation_integration_test
   SOURCES foundation_test.cc
