@@ -83,7 +83,6 @@ bool SerialPort::Open(const std::string& device, int baud, std::string* error) {
     return false;
   }
   ioctl(fd, TIOCEXCL);  // best effort: a second reader would steal bytes
-  tcflush(fd, TCIOFLUSH);
   fd_ = fd;
   return true;
 }

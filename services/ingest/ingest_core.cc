@@ -80,6 +80,7 @@ IngestCore::IngestCore(const IngestOptions& options, Health& health)
       framer_(options.max_line_bytes),
       window_ns_(static_cast<int64_t>(options.pose_window_s * 1e9)),
       lines_(health.Counter("rx_lines")),
+      vehicle_states_(health.Counter("vehicle_states")),
       measurements_(health.Counter("measurements")),
       no_pose_(health.Counter("no_pose")),
       journal_errors_(health.Counter("journal_errors")),
@@ -136,7 +137,11 @@ void IngestCore::OnVehicleState(const msg::VehicleState& s) {
   p.pose = {s.x_m(), s.y_m(), s.z_m(), s.psi_rad()};
   p.speed_mps = s.speed_mps();
   p.turn_rate_rps = s.turn_rate_rps();
-  if (!poses_.Add(p)) health_.Reject("bad_vehicle_state", "VehicleState with a non-finite value");
+  if (!poses_.Add(p)) {
+    health_.Reject("bad_vehicle_state", "VehicleState with a non-finite value");
+    return;
+  }
+  vehicle_states_.fetch_add(1, std::memory_order_relaxed);
 }
 
 void IngestCore::Reject(receiver::LineError e, std::string_view line) {

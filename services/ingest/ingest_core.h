@@ -97,6 +97,7 @@ class IngestCore {
   int64_t tokens_at_ns_ = 0;
 
   std::atomic<uint64_t>& lines_;
+  std::atomic<uint64_t>& vehicle_states_;
   std::atomic<uint64_t>& measurements_;
   std::atomic<uint64_t>& no_pose_;
   std::atomic<uint64_t>& journal_errors_;

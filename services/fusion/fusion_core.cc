@@ -1,0 +1,341 @@
+#include "services/fusion/fusion_core.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <spdlog/spdlog.h>
+
+namespace meshsense::fusion {
+
+namespace {
+
+// RssiSample.flags (idl/types.idl; bit 7 is the ingest's tombstone, docs/datapath.md).
+constexpr uint8_t kFlagPoseValid = 0x01;
+constexpr uint8_t kFlagLost = 0x80;
+
+io::SampleRecord ToRecord(uint32_t vehicle, const msg::RssiSample& s, io::SampleStatus status) {
+  io::SampleRecord r;
+  r.seq = s.seq();
+  r.stamp_ns = s.stamp_ns();
+  r.vehicle_id = vehicle;
+  r.emitter_id = s.emitter_id();
+  r.rssi_dbm = s.rssi_dbm();
+  r.psi_rad = s.pose().psi_rad();
+  r.x_m = s.pose().x_m();
+  r.y_m = s.pose().y_m();
+  r.z_m = s.pose().z_m();
+  r.flags = s.flags();
+  r.status = status;
+  return r;
+}
+
+estimation::RssiMeasurement ToMeasurement(const io::SampleRecord& r) {
+  estimation::RssiMeasurement m;
+  m.vehicle = r.vehicle_id;
+  m.seq = r.seq;
+  m.stamp_ns = r.stamp_ns;
+  m.rssi_dbm = r.rssi_dbm;
+  m.sensor = estimation::Vec3(r.x_m, r.y_m, r.z_m);
+  return m;
+}
+
+}  // namespace
+
+FusionCore::FusionCore(const FusionOptions& options, Health& health)
+    : options_(options),
+      health_(health),
+      live_(health.Counter("live")),
+      backfilled_(health.Counter("backfilled")),
+      duplicates_(health.Counter("duplicates")),
+      fused_live_(health.Counter("fused_live")),
+      fused_late_(health.Counter("fused_late")),
+      no_pose_(health.Counter("no_pose")),
+      lost_at_source_(health.Counter("lost_at_source")),
+      ukf_failures_(health.Counter("ukf_failures")) {
+  known_vehicles_.insert(options_.vehicles.begin(), options_.vehicles.end());
+  known_emitters_.insert(options_.emitters.begin(), options_.emitters.end());
+  for (const char* c : {"unknown_vehicle", "unknown_emitter", "bad_seq", "bad_rssi", "bad_stamp",
+                        "bad_pose", "too_many_emitters"})
+    health.Counter(c);
+  io::JournalOptions jo = options_.journal;
+  jo.kind = io::kFusionJournal;
+  jo.max_record_bytes = io::kSampleRecordBytes;
+  uint64_t bad = 0, repeated = 0;
+  journal_ = std::make_unique<io::Journal>(jo, [&](uint64_t, const char* p, size_t n) {
+    io::SampleRecord r;
+    if (!io::DecodeSample(p, n, &r) || r.seq == 0 || r.status > io::SampleStatus::kLost) {
+      ++bad;
+      return;
+    }
+    Vehicle& v = vehicles_[r.vehicle_id];
+    if (!v.held.Insert(r.seq)) {
+      ++repeated;
+      return;
+    }
+    ++held_;
+    ++replayed_;
+    Apply(r, 0);
+  });
+  const auto& rec = journal_->recovery();
+  health.Set("journal_records", rec.records);
+  health.Set("journal_torn_bytes", rec.torn_bytes);
+  health.Set("replayed", replayed_);
+  if (bad > 0 || repeated > 0)
+    spdlog::warn("journal {}: {} undecodable records, {} repeated (vehicle, seq) skipped",
+                 journal_->path(), bad, repeated);
+  if (rec.torn_bytes > 0 || rec.corrupt_bytes > 0)
+    spdlog::warn("journal {}: cut a torn tail of {} bytes, skipped {} corrupt bytes",
+                 journal_->path(), rec.torn_bytes, rec.corrupt_bytes);
+}
+
+FusionCore::~FusionCore() = default;
+
+bool FusionCore::KnownVehicle(uint32_t id) const {
+  if (!known_vehicles_.empty()) return known_vehicles_.count(id) > 0;
+  return id >= 1 && id <= options_.max_vehicle_id;
+}
+
+bool FusionCore::KnownEmitter(uint32_t id) const {
+  if (!known_emitters_.empty()) return known_emitters_.count(id) > 0;
+  return id <= options_.max_emitter_id;
+}
+
+io::SampleStatus FusionCore::Classify(uint32_t, const msg::RssiSample& s, Source source,
+                                      int64_t now_ns, const char** reject) {
+  using io::SampleStatus;
+  if (s.flags() & kFlagLost) return SampleStatus::kLost;
+  if (!KnownEmitter(s.emitter_id())) {
+    *reject = "unknown_emitter";
+    return SampleStatus::kRejected;
+  }
+  const double rssi = s.rssi_dbm();
+  if (!std::isfinite(rssi) || rssi < options_.min_rssi_dbm || rssi > options_.max_rssi_dbm) {
+    *reject = "bad_rssi";
+    return SampleStatus::kRejected;
+  }
+  if (s.stamp_ns() <= 0 ||
+      s.stamp_ns() > now_ns + static_cast<int64_t>(options_.max_future_s * 1e9)) {
+    *reject = "bad_stamp";
+    return SampleStatus::kRejected;
+  }
+  if (!(s.flags() & kFlagPoseValid)) return SampleStatus::kNoPose;
+  const auto& p = s.pose();
+  if (!std::isfinite(p.x_m()) || !std::isfinite(p.y_m()) || !std::isfinite(p.z_m()) ||
+      !std::isfinite(p.psi_rad()) || std::abs(p.x_m()) > options_.max_abs_xy_m ||
+      std::abs(p.y_m()) > options_.max_abs_xy_m || p.z_m() < options_.min_z_m ||
+      p.z_m() > options_.max_z_m) {
+    *reject = "bad_pose";
+    return SampleStatus::kRejected;
+  }
+  auto it = emitters_.find(s.emitter_id());
+  if (it == emitters_.end() && emitters_.size() >= options_.max_emitters) {
+    *reject = "too_many_emitters";
+    return SampleStatus::kRejected;
+  }
+  if (source == Source::kBackfill) return SampleStatus::kLate;
+  if (it != emitters_.end() && it->second.ukf &&
+      s.stamp_ns() <
+          it->second.newest_fused_ns - static_cast<int64_t>(options_.live_reorder_s * 1e9))
+    return SampleStatus::kLate;
+  return SampleStatus::kFused;
+}
+
+void FusionCore::Add(uint32_t vehicle, const msg::RssiSample& s, Source source, int64_t now_ns,
+                     int64_t steady_ns) {
+  if (!KnownVehicle(vehicle)) {
+    health_.Reject("unknown_vehicle",
+                   "dropped a measurement of unknown vehicle " + std::to_string(vehicle));
+    return;
+  }
+  Vehicle& v = vehicles_[vehicle];
+  (source == Source::kLive ? live_ : backfilled_).fetch_add(1, std::memory_order_relaxed);
+  if (source == Source::kLive) v.last_live_steady_ns = steady_ns;
+  const uint64_t seq = s.seq();
+  if (seq == 0 || seq > v.held.highest() + options_.max_seq_jump) {
+    health_.Reject("bad_seq", "dropped a measurement of vehicle " + std::to_string(vehicle) +
+                                  " with seq " + std::to_string(seq));
+    return;
+  }
+  if (v.held.Contains(seq)) {
+    duplicates_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  const char* reject = nullptr;
+  const io::SampleStatus status = Classify(vehicle, s, source, now_ns, &reject);
+  if (reject)
+    health_.Reject(reject, std::string("held but not fused: vehicle ") + std::to_string(vehicle) +
+                               " seq " + std::to_string(seq) + " (" + reject + ")");
+  const io::SampleRecord r = ToRecord(vehicle, s, status);
+  char buf[io::kSampleRecordBytes];
+  io::EncodeSample(r, buf);
+  journal_->Append(buf, sizeof(buf));  // journal first: a replay fuses exactly this
+  v.held.Insert(seq);
+  ++held_;
+  Apply(r, steady_ns);
+}
+
+FusionCore::Emitter* FusionCore::FindOrCreateEmitter(uint32_t id) {
+  auto [it, created] = emitters_.try_emplace(id);
+  if (created) it->second.id = id;
+  return &it->second;
+}
+
+void FusionCore::Apply(const io::SampleRecord& r, int64_t steady_ns) {
+  using io::SampleStatus;
+  switch (r.status) {
+    case SampleStatus::kNoPose:
+      no_pose_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    case SampleStatus::kLost:
+      lost_at_source_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    case SampleStatus::kRejected:
+      return;
+    case SampleStatus::kFused:
+    case SampleStatus::kLate:
+      break;
+  }
+  Emitter& e = *FindOrCreateEmitter(r.emitter_id);
+  const estimation::RssiMeasurement m = ToMeasurement(r);
+  if (e.total == 0)
+    // Truth is unknown: start at the first measuring aircraft's position (MODELS.md, thesis
+    // ch. 5.1.1: "from the sensing aircraft within the detection range").
+    e.prior_mean = estimation::Vec4(r.x_m, r.y_m, options_.prior_kappa_dbm, options_.prior_alpha);
+  ++e.total;
+  e.newest_ns = std::max(e.newest_ns, r.stamp_ns);
+  e.pending.push_back(m);
+  if (r.status == SampleStatus::kLate) {
+    ++e.late;
+    e.late_pending = true;
+    e.last_late_steady_ns = steady_ns;
+    fused_late_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  if (!e.ukf) {
+    e.ukf = std::make_unique<estimation::RssiUkf>(options_.tuning, options_.ukf);
+    e.ukf->Reset(e.prior_mean, options_.tuning.p0);
+    e.newest_fused_ns = r.stamp_ns;
+  }
+  const double dt = std::max<int64_t>(0, r.stamp_ns - e.newest_fused_ns) * 1e-9;
+  if (dt > 0) e.ukf->Predict(dt);
+  if (e.ukf->Update(m) != estimation::Status::kOk)
+    ukf_failures_.fetch_add(1, std::memory_order_relaxed);
+  e.newest_fused_ns = std::max(e.newest_fused_ns, r.stamp_ns);
+  ++e.fused_live;
+  fused_live_.fetch_add(1, std::memory_order_relaxed);
+  e.dirty = true;
+}
+
+void FusionCore::OnBatchChunk(uint32_t vehicle, uint32_t request_id, bool last, int64_t steady_ns) {
+  auto it = vehicles_.find(vehicle);
+  if (it == vehicles_.end()) return;
+  Vehicle& v = it->second;
+  if (!v.request_open || request_id != v.request_id) return;
+  v.request_progress_steady_ns = steady_ns;
+  if (last) v.request_open = false;  // what is still missing is asked for again at once
+}
+
+void FusionCore::Flush() {
+  if (!journal_->Flush()) health_.Counter("journal_errors").fetch_add(1);
+}
+
+void FusionCore::DueEstimates(int64_t steady_ns, int64_t min_interval_ns,
+                              std::vector<msg::TargetEstimate>* out) {
+  for (auto& [id, e] : emitters_) {
+    if (!e.dirty || !e.ukf) continue;
+    if (e.last_publish_steady_ns != 0 && steady_ns - e.last_publish_steady_ns < min_interval_ns)
+      continue;
+    e.dirty = false;
+    e.last_publish_steady_ns = steady_ns;
+    msg::TargetEstimate& t = out->emplace_back();
+    t.emitter_id(id);
+    t.estimator(msg::ESTIMATOR_UKF);
+    t.stamp_ns(e.newest_fused_ns);
+    t.node_id(options_.node_id);
+    const estimation::Vec4 mean = e.ukf->mean();
+    const estimation::Mat4 cov = e.ukf->covariance();
+    for (int i = 0; i < 4; ++i) t.mean()[i] = mean[i];
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) t.covariance()[4 * i + j] = cov(i, j);
+    t.measurements(e.fused_live);
+    t.late(0);
+  }
+}
+
+void FusionCore::DueRequests(int64_t now_ns, int64_t steady_ns,
+                             std::vector<msg::BackfillRequest>* out) {
+  for (auto& [vid, v] : vehicles_) {
+    if (v.held.missing_count() == 0) {
+      v.gap_since_steady_ns = 0;
+      v.request_open = false;
+      continue;
+    }
+    if (v.gap_since_steady_ns == 0) v.gap_since_steady_ns = steady_ns;
+    if (v.last_live_steady_ns == 0 ||
+        steady_ns - v.last_live_steady_ns > static_cast<int64_t>(options_.link_alive_s * 1e9))
+      continue;  // the link is not back yet: asking now would only add to the lost traffic
+    if (steady_ns - v.gap_since_steady_ns < static_cast<int64_t>(options_.gap_grace_s * 1e9))
+      continue;
+    if (v.request_open && steady_ns - v.request_progress_steady_ns <
+                              static_cast<int64_t>(options_.backfill_retry_s * 1e9))
+      continue;
+    msg::BackfillRequest& r = out->emplace_back();
+    r.vehicle_id(vid);
+    r.stamp_ns(now_ns);
+    r.node_id(options_.node_id);
+    r.request_id(next_request_id_++);
+    r.highest_seen(v.held.highest());
+    for (const auto& [first, last] : v.held.Missing(32)) {
+      msg::SeqRange range;
+      range.first(first);
+      range.last(last);
+      r.missing().push_back(range);
+    }
+    v.request_open = true;
+    v.request_id = r.request_id();
+    v.request_progress_steady_ns = steady_ns;
+  }
+}
+
+void FusionCore::DueBatchJobs(int64_t steady_ns, bool periodic, int64_t settle_ns,
+                              std::vector<BatchJob>* out) {
+  for (auto& [id, e] : emitters_) {
+    if (e.pending.empty() || e.batch_running) continue;
+    const bool settled = e.late_pending && steady_ns - e.last_late_steady_ns >= settle_ns;
+    if (!periodic && !settled) continue;
+    BatchJob& job = out->emplace_back();
+    job.emitter_id = id;
+    job.added.swap(e.pending);
+    job.prior_mean = e.prior_mean;
+    if (e.ukf && e.ukf->initialized()) job.guess = e.ukf->mean();
+    job.total = e.total;
+    job.late = e.late;
+    job.newest_stamp_ns = e.newest_ns;
+    e.late_pending = false;
+    e.batch_running = true;
+  }
+}
+
+void FusionCore::BatchDone(uint32_t emitter_id) {
+  auto it = emitters_.find(emitter_id);
+  if (it != emitters_.end()) it->second.batch_running = false;
+}
+
+uint64_t FusionCore::missing() const {
+  uint64_t m = 0;
+  for (const auto& [vid, v] : vehicles_) m += v.held.missing_count();
+  return m;
+}
+
+const SeqSet* FusionCore::seqs(uint32_t vehicle) const {
+  auto it = vehicles_.find(vehicle);
+  return it == vehicles_.end() ? nullptr : &it->second.held;
+}
+
+const estimation::RssiEstimator* FusionCore::filter(uint32_t emitter_id) const {
+  auto it = emitters_.find(emitter_id);
+  return it == emitters_.end() ? nullptr : it->second.ukf.get();
+}
+
+}  // namespace meshsense::fusion

@@ -1,0 +1,165 @@
+#pragma once
+/// The logic of meshsense-fusion, free of threads and DDS endpoints (the node wires it up):
+/// measurements from the live stream and from backfill are checked, de-duplicated by
+/// (vehicle, seq), journalled, and fused: per emitter a live UKF on what arrives in time, and the
+/// set of all measurements for the batch smoother (which runs elsewhere, see BatchWorker). It
+/// tracks the seqs held per vehicle and says when to ask for the gaps. After a restart it replays
+/// its journal, so it neither asks for everything again nor fuses anything twice.
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include "common/estimation/estimator.h"
+#include "common/estimation/ukf.h"
+#include "common/io/journal.h"
+#include "common/io/sample_record.h"
+#include "common/service/health.h"
+#include "meshsense/msg/estimate.h"
+#include "meshsense/msg/measurement.h"
+#include "services/fusion/seq_set.h"
+
+namespace meshsense::fusion {
+
+struct FusionOptions {
+  uint32_t node_id = 0;
+  /// Known ids; an empty list accepts any id up to the max (a stream of garbage ids is bounded
+  /// by max_emitters).
+  std::vector<uint32_t> emitters;
+  std::vector<uint32_t> vehicles;
+  uint32_t max_emitter_id = 65535;
+  uint32_t max_vehicle_id = 254;
+  size_t max_emitters = 256;
+  /// Sanity limits.
+  double max_future_s = 5.0;    ///< stamps later than now + this are rejected
+  double max_abs_xy_m = 100e3;  ///< |x|, |y| of a pose
+  double min_z_m = -100, max_z_m = 10e3;
+  double min_rssi_dbm = -150, max_rssi_dbm = 30;
+  uint64_t max_seq_jump = 10'000'000;  ///< a seq this far above the highest held is garbage
+  /// Live filter (MODELS.md eq. 5.1-5.3): initial state [first sensor x, y, kappa, alpha], P0.
+  estimation::RssiTuning tuning = estimation::RssiTuning::Thesis();
+  estimation::UkfParams ukf = estimation::UkfParams::Default();
+  double prior_kappa_dbm = 11.5;
+  double prior_alpha = 3.5;
+  /// A live sample this much older than the filter's newest goes to the batch only.
+  double live_reorder_s = 2.0;
+  /// Backfill policy.
+  double link_alive_s = 2.0;      ///< a vehicle is "back" while its live samples arrive this often
+  double gap_grace_s = 0.2;       ///< a gap must be this old before it is asked for
+  double backfill_retry_s = 3.0;  ///< ask again when an answer makes no progress for this long
+  /// Journal (path, sync interval).
+  io::JournalOptions journal;
+};
+
+enum class Source { kLive, kBackfill };
+
+/// The work for the batch smoother of one emitter: what is new since its last job.
+struct BatchJob {
+  uint32_t emitter_id = 0;
+  std::vector<estimation::RssiMeasurement> added;
+  estimation::Vec4 prior_mean = estimation::Vec4::Zero();
+  std::optional<estimation::Vec4> guess;  ///< where to start (the live filter's mean)
+  uint64_t total = 0;                     ///< measurements of the emitter after this job
+  uint64_t late = 0;                      ///< of those, late
+  int64_t newest_stamp_ns = 0;
+};
+
+class FusionCore {
+ public:
+  /// Opens the journal (throws std::runtime_error) and replays it.
+  FusionCore(const FusionOptions& options, Health& health);
+  ~FusionCore();
+
+  /// One measurement of `vehicle` (live or from a backfill answer) at clock time `now_ns` and
+  /// steady time `steady_ns`. Journalled (queued) before it is fused.
+  void Add(uint32_t vehicle, const msg::RssiSample& s, Source source, int64_t now_ns,
+           int64_t steady_ns);
+  /// A chunk of a backfill answer for `vehicle` arrived (after its samples were added).
+  void OnBatchChunk(uint32_t vehicle, uint32_t request_id, bool last, int64_t steady_ns);
+  /// Writes what was journalled since the last call (one write(2)); call before publishing.
+  void Flush();
+
+  /// UKF estimates of emitters updated since their last publication, at most one per emitter
+  /// per `min_interval_ns` (steady time).
+  void DueEstimates(int64_t steady_ns, int64_t min_interval_ns,
+                    std::vector<msg::TargetEstimate>* out);
+  /// Backfill requests due now (one per vehicle with gaps whose link is back).
+  void DueRequests(int64_t now_ns, int64_t steady_ns, std::vector<msg::BackfillRequest>* out);
+  /// Batch jobs for emitters with new measurements: all of them when `periodic`, else only those
+  /// with late data that has settled (no new late data for `settle_ns`).
+  void DueBatchJobs(int64_t steady_ns, bool periodic, int64_t settle_ns,
+                    std::vector<BatchJob>* out);
+  /// The worker finished an emitter's job: its next job may go.
+  void BatchDone(uint32_t emitter_id);
+
+  /// Totals (also in Health counters).
+  uint64_t held() const { return held_; }
+  uint64_t missing() const;
+  const SeqSet* seqs(uint32_t vehicle) const;
+  size_t emitters() const { return emitters_.size(); }
+  /// The live filter's state of an emitter (tests).
+  const estimation::RssiEstimator* filter(uint32_t emitter_id) const;
+  uint64_t replayed() const { return replayed_; }
+  const io::Journal& journal() const { return *journal_; }
+
+ private:
+  struct Vehicle {
+    SeqSet held;
+    int64_t last_live_steady_ns = 0;
+    int64_t gap_since_steady_ns = 0;  // when missing became non-zero (0: no gap)
+    bool request_open = false;
+    uint32_t request_id = 0;
+    int64_t request_progress_steady_ns = 0;  // last chunk (or the request) of the open request
+  };
+  struct Emitter {
+    uint32_t id = 0;
+    std::unique_ptr<estimation::RssiEstimator> ukf;
+    int64_t newest_fused_ns = 0;
+    int64_t newest_ns = 0;
+    uint64_t fused_live = 0;
+    uint64_t total = 0;  // usable measurements (live + late)
+    uint64_t late = 0;
+    bool dirty = false;
+    int64_t last_publish_steady_ns = 0;
+    estimation::Vec4 prior_mean = estimation::Vec4::Zero();
+    std::vector<estimation::RssiMeasurement> pending;  // for the next batch job
+    bool late_pending = false;
+    int64_t last_late_steady_ns = 0;
+    bool batch_running = false;
+  };
+
+  /// Decides the status of a new (not duplicate) sample; names the reject counter if any.
+  io::SampleStatus Classify(uint32_t vehicle, const msg::RssiSample& s, Source source,
+                            int64_t now_ns, const char** reject);
+  /// Applies a held record (live or replayed): UKF and batch bookkeeping.
+  void Apply(const io::SampleRecord& r, int64_t steady_ns);
+  Emitter* FindOrCreateEmitter(uint32_t id);
+  bool KnownVehicle(uint32_t id) const;
+  bool KnownEmitter(uint32_t id) const;
+
+  FusionOptions options_;
+  Health& health_;
+  std::unique_ptr<io::Journal> journal_;
+  std::map<uint32_t, Vehicle> vehicles_;
+  std::map<uint32_t, Emitter> emitters_;
+  std::unordered_set<uint32_t> known_vehicles_, known_emitters_;
+  uint64_t held_ = 0;
+  uint64_t replayed_ = 0;
+  uint32_t next_request_id_ = 1;
+
+  std::atomic<uint64_t>& live_;
+  std::atomic<uint64_t>& backfilled_;
+  std::atomic<uint64_t>& duplicates_;
+  std::atomic<uint64_t>& fused_live_;
+  std::atomic<uint64_t>& fused_late_;
+  std::atomic<uint64_t>& no_pose_;
+  std::atomic<uint64_t>& lost_at_source_;
+  std::atomic<uint64_t>& ukf_failures_;
+};
+
+}  // namespace meshsense::fusion
