@@ -165,6 +165,7 @@ void GatewayCore::MakeLoiterCommand() {
 
 Actions GatewayCore::Tick(int64_t now_ns) {
   Actions a;
+  if (last_heartbeat_rx_ns_ <= 0) last_heartbeat_rx_ns_ = now_ns;  // the clock became valid
   if (now_ns >= next_heartbeat_tx_ns_) {
     a.heartbeat = true;
     next_heartbeat_tx_ns_ = now_ns + Ns(p_.heartbeat_period_s);

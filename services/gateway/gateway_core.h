@@ -58,6 +58,8 @@ struct Actions {
 
 class GatewayCore {
  public:
+  /// `now_ns` starts the autopilot-silence timer (<= 0: at the first Tick, for a clock that is
+  /// not valid yet).
   GatewayCore(const GatewayParams& params, Health& health, int64_t now_ns);
 
   /// A Plan sample (of any vehicle; others are ignored).

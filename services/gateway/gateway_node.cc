@@ -112,6 +112,7 @@ GatewayNode::GatewayNode(Service& s)
       plans_(s.participant()),
       states_(s.participant()),
       link_(MakeLink(config_)) {
+  s.config().Finish();  // every key is read: reject typos before connecting or logging
   spdlog::info("vehicle {} ({}), autopilot link: {}", config_.params.vehicle_id,
                config_.params.airframe.name, link_->Describe());
   Connect(false);

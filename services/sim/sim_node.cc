@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <termios.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -91,6 +92,8 @@ SimNode::SimNode(Service& s, const SimFlags& flags)
   scenario_ = scenario_path.empty() ? Scenario::Builtin() : Scenario::Load(scenario_path);
   if (flags.duration_s > 0) scenario_.duration_s = flags.duration_s;
   if (flags.seed >= 0) scenario_.seed = static_cast<uint64_t>(flags.seed);
+  // Every key is read: reject typos now, before anything is created or logged.
+  s.config().Finish();
   if (run_dir_.empty())
     run_dir_ = "/tmp/meshsense-sim-" + std::to_string(s.node_id()) + "-" + std::to_string(getpid());
   run_dir_ = Abs(run_dir_);
@@ -241,6 +244,7 @@ void SimNode::SendBytes(Endpoint& e, const std::vector<uint8_t>& bytes) {
   if (e.spec->autopilot == "serial") {
     const ssize_t w = ::write(e.pty.master, bytes.data(), bytes.size());
     if (w != static_cast<ssize_t>(bytes.size())) {
+      tcflush(e.pty.slave, TCIFLUSH);  // no gateway reading: drop the stale backlog
       ++e.ap_dropped;
       s_.health().Counter("telemetry_dropped")++;
     }
@@ -415,6 +419,9 @@ void SimNode::AfterStep() {
     for (const auto& line : world_->TakeReceiverLines(i)) {
       const ssize_t w = ::write(e.rx.master, line.text.data(), line.text.size());
       if (w != static_cast<ssize_t>(line.text.size())) {
+        // Nobody is reading: drop the stale backlog so that a reader opening the line later
+        // starts with fresh lines.
+        tcflush(e.rx.slave, TCIFLUSH);
         ++e.rx_dropped;
         s_.health().Counter("receiver_dropped")++;
       } else {
@@ -548,6 +555,7 @@ void SimNode::Run() {
       if (next_clock_steady_ns_ < SteadyNowNs()) next_clock_steady_ns_ = SteadyNowNs() + 50'000'000;
     }
   }
+  if (!finished_) Finish();  // stopped by a signal: the truth log still gets its summary
   uint64_t refused = 0;
   for (size_t i = 0; i < endpoints_.size(); ++i)
     refused += world_->autopilot(i).setpoints_refused();
