@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <poll.h>
+#include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <termios.h>
 #include <unistd.h>
@@ -22,6 +23,32 @@ namespace meshsense::sim {
 namespace can = protocol::can;
 using nlohmann::json;
 
+namespace {
+/// Nobody reading a pty (a pty buffers ~20 kB even with no reader) shows as a queue that did
+/// not shrink by a single byte over a whole check interval while it holds data. Then the backlog
+/// is dropped, so that a reader that opens the line later starts with fresh lines, not minutes-
+/// old ones. A reader that keeps up never loses anything.
+struct Backlog {
+  int queued = 0;
+  uint64_t written = 0;  // bytes written since the last check
+  /// True when it dropped a backlog.
+  bool Check(int slave_fd) {
+    int now = 0;
+    if (ioctl(slave_fd, FIONREAD, &now) != 0) return false;
+    const int64_t consumed = static_cast<int64_t>(queued) + static_cast<int64_t>(written) - now;
+    written = 0;
+    if (now > 0 && (consumed <= 0 || now >= 4000)) {  // 4095: the line discipline is full
+      tcflush(slave_fd, TCIFLUSH);
+      queued = 0;
+      return true;
+    }
+    queued = now;
+    return false;
+  }
+};
+
+}  // namespace
+
 struct SimNode::Endpoint {
   size_t index = 0;
   const AircraftSpec* spec = nullptr;
@@ -39,6 +66,7 @@ struct SimNode::Endpoint {
   autopilot::Pty rx;
   std::string receiver_path;
   uint64_t rx_dropped = 0, ap_dropped = 0, connections = 0;
+  Backlog rx_backlog, ap_backlog;
 
   int ap_fd() const {
     if (spec->autopilot == "serial") return pty.master;
@@ -163,8 +191,9 @@ SimNode::SimNode(Service& s, const SimFlags& flags)
   }
   LogJson(header.dump());
 
-  for (const char* c2 : {"steps", "slips", "receiver_lines", "receiver_dropped",
-                         "telemetry_dropped", "setpoints_refused", "gateway_connections"})
+  for (const char* c2 :
+       {"steps", "slips", "receiver_lines", "receiver_dropped", "receiver_unread_dropped",
+        "telemetry_dropped", "setpoints_refused", "gateway_connections"})
     s.health().Counter(c2);
   spdlog::info("scenario '{}' ({} aircraft, {} emitters), speed {}x, {} s; run dir {}",
                scenario_.name, scenario_.aircraft.size(), scenario_.emitters.size(), speed_,
@@ -243,6 +272,7 @@ void SimNode::SendBytes(Endpoint& e, const std::vector<uint8_t>& bytes) {
   if (bytes.empty()) return;
   if (e.spec->autopilot == "serial") {
     const ssize_t w = ::write(e.pty.master, bytes.data(), bytes.size());
+    if (w > 0) e.ap_backlog.written += static_cast<uint64_t>(w);
     if (w != static_cast<ssize_t>(bytes.size())) {
       tcflush(e.pty.slave, TCIFLUSH);  // no gateway reading: drop the stale backlog
       ++e.ap_dropped;
@@ -418,6 +448,7 @@ void SimNode::AfterStep() {
     }
     for (const auto& line : world_->TakeReceiverLines(i)) {
       const ssize_t w = ::write(e.rx.master, line.text.data(), line.text.size());
+      if (w > 0) e.rx_backlog.written += static_cast<uint64_t>(w);
       if (w != static_cast<ssize_t>(line.text.size())) {
         // Nobody is reading: drop the stale backlog so that a reader opening the line later
         // starts with fresh lines.
@@ -510,6 +541,7 @@ void SimNode::Run() {
   anchor_sim_ns_ = world_->now_ns();
   next_telemetry_ns_ = next_heartbeat_ns_ = next_truth_ns_ = next_links_ns_ = world_->now_ns();
   next_clock_steady_ns_ = anchor_steady_ns_;
+  int64_t next_backlog_check_ns = anchor_steady_ns_ + 1'000'000'000;
   PublishClock(true);
   const int64_t end_ns = world_->start_ns() + static_cast<int64_t>(scenario_.duration_s * 1e9);
   while (!stop_.load() && !finished_) {
@@ -549,6 +581,13 @@ void SimNode::Run() {
       }
     }
     s_.health().Set("steps", steps_);
+    if (SteadyNowNs() >= next_backlog_check_ns) {
+      next_backlog_check_ns = SteadyNowNs() + 1'000'000'000;
+      for (auto& e : endpoints_) {
+        if (e->rx_backlog.Check(e->rx.slave)) s_.health().Counter("receiver_unread_dropped")++;
+        if (e->pty.slave >= 0) e->ap_backlog.Check(e->pty.slave);
+      }
+    }
     if (!finished_ && SteadyNowNs() >= next_clock_steady_ns_) {
       PublishClock(true);
       next_clock_steady_ns_ += 50'000'000;

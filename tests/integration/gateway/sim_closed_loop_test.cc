@@ -4,7 +4,9 @@
 // failsafe within 1.5 s. Assertions are on sim time (the truth log); synchronisation is on
 // events (READY, SimClock and VehicleState samples, process exit).
 
+#include <fcntl.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -243,6 +245,27 @@ TEST(SimProcess, ReceiverPtyCarriesLinesAtTheBeaconRateAndSimClockRunsAtSpeed) {
               rate, speed, static_cast<unsigned long long>(truth.receiver_lines), duration);
   EXPECT_NEAR(rate, speed, 0.5);
   EXPECT_NEAR(static_cast<double>(truth.receiver_lines), 2 * 5 * duration, 3);
+}
+
+TEST(SimProcess, AReceiverOpenedLateGetsFreshLinesNotABacklog) {
+  SimHarness h("simlate");
+  const double speed = 5;
+  h.StartSim(OneAircraft("serial", "  - {id: 9, x_m: 100, y_m: -100}\n"), speed, 60);
+  ASSERT_TRUE(h.NextClockSample(10));
+  // 30 s of sim time with nobody reading: 300 lines produced.
+  ASSERT_TRUE(h.WaitSimTime(h.SimNow() + 30 * kSec, 30));
+  const int fd = open((h.run_dir + "/aircraft-1-receiver").c_str(), O_RDONLY | O_NONBLOCK);
+  ASSERT_GE(fd, 0);
+  std::string waiting;
+  char buf[4096];
+  ssize_t n;
+  while ((n = read(fd, buf, sizeof buf)) > 0) waiting.append(buf, static_cast<size_t>(n));
+  close(fd);
+  const auto lines = std::count(waiting.begin(), waiting.end(), '\n');
+  std::printf("[ measured ] %ld lines waiting for a late reader (of ~300 produced)\n",
+              static_cast<long>(lines));
+  // At most about two wall seconds' worth (2 s x 5 x 10 lines/s), never the whole backlog.
+  EXPECT_LE(lines, 120);
 }
 
 TEST(SimProcess, SigtermStopsWithinTwoSeconds) {
