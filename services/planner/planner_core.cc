@@ -1,0 +1,357 @@
+#include "planner_core.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "common/planning/planner.h"
+#include "common/planning/utility.h"
+
+namespace meshsense::planner {
+
+namespace {
+
+constexpr double kNs = 1e9;
+
+int64_t Ns(double s) { return static_cast<int64_t>(std::llround(s * kNs)); }
+
+models::Pose2 Fly(models::Pose2 p, const std::vector<double>& rates, int64_t from_rel_ns,
+                  int64_t to_rel_ns, double dt_s, double v) {
+  // Integrates exactly over [from, to] (relative to the plan's start) through the
+  // piecewise-constant schedule; before 0 and after the last step the aircraft flies straight.
+  const int64_t dt_ns = Ns(dt_s);
+  int64_t t = from_rel_ns;
+  while (t < to_rel_ns) {
+    int64_t step_end;
+    double u = 0;
+    if (t < 0) {
+      step_end = std::min<int64_t>(0, to_rel_ns);
+    } else {
+      const int64_t i = t / dt_ns;
+      if (i < static_cast<int64_t>(rates.size())) {
+        u = rates[static_cast<size_t>(i)];
+        step_end = std::min<int64_t>((i + 1) * dt_ns, to_rel_ns);
+      } else {
+        step_end = to_rel_ns;
+      }
+    }
+    p = models::UnicycleStep(p, u, v, static_cast<double>(step_end - t) / kNs);
+    t = step_end;
+  }
+  return p;
+}
+
+uint64_t Mix(uint64_t a, uint64_t b) {
+  uint64_t x = a * 0x9E3779B97F4A7C15ull + b + 0x632BE59BD9B4E019ull;
+  x ^= x >> 31;
+  x *= 0xBF58476D1CE4E5B9ull;
+  x ^= x >> 27;
+  return x;
+}
+
+}  // namespace
+
+models::Pose2 PoseAt(const PlanRecord& plan, int64_t t_ns) {
+  return Fly(plan.start, plan.turn_rates, 0, t_ns - plan.start_ns, plan.dt_s, plan.speed_mps);
+}
+
+models::Pose2 PoseAt(const PlanRecord& plan, const models::Pose2& from, int64_t from_ns,
+                     int64_t t_ns, double speed_mps) {
+  return Fly(from, plan.turn_rates, from_ns - plan.start_ns, t_ns - plan.start_ns, plan.dt_s,
+             speed_mps);
+}
+
+std::vector<double> ShiftedRates(const PlanRecord& plan, int64_t t_ns, int steps, double dt_s) {
+  std::vector<double> out(static_cast<size_t>(steps), 0.0);
+  for (int i = 0; i < steps; ++i) {
+    // The plan's rate at the middle of our step i.
+    const double mid = static_cast<double>(t_ns - plan.start_ns) / kNs + (i + 0.5) * dt_s;
+    const long j = static_cast<long>(std::floor(mid / plan.dt_s));
+    if (j >= 0 && j < static_cast<long>(plan.turn_rates.size()))
+      out[i] = plan.turn_rates[static_cast<size_t>(j)];
+  }
+  return out;
+}
+
+PlannerCore::PlannerCore(PlannerConfig config) : c_(std::move(config)), link_(c_.link_prior) {}
+
+void PlannerCore::OnVehicleState(uint32_t id, const Observed& s) {
+  auto it = states_.find(id);
+  if (it == states_.end() || s.stamp_ns >= it->second.stamp_ns) states_[id] = s;
+}
+
+void PlannerCore::OnPlan(const PlanRecord& p) {
+  auto it = plans_.find(p.vehicle_id);
+  if (it == plans_.end() || p.epoch >= it->second.epoch) plans_[p.vehicle_id] = p;
+}
+
+void PlannerCore::OnEstimate(uint32_t emitter, const EstimateRecord& e) {
+  auto& slot = estimates_[emitter][e.batch];
+  if (e.stamp_ns >= slot.stamp_ns) slot = e;
+}
+
+int64_t PlannerCore::EpochStartNs(uint32_t k) const {
+  return static_cast<int64_t>(k) * Ns(c_.epoch_s);
+}
+
+uint32_t PlannerCore::EpochFor(int64_t now_ns) const {
+  if (now_ns <= 0) return 0;
+  return static_cast<uint32_t>((now_ns + Ns(c_.lead_s)) / Ns(c_.epoch_s));
+}
+
+std::optional<PlanRecord> PlannerCore::LatestPlan(uint32_t v) const {
+  auto it = plans_.find(v);
+  if (it == plans_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::vector<uint32_t> PlannerCore::Order(uint32_t k) const {
+  std::vector<uint32_t> known;
+  for (const auto& [id, s] : states_) known.push_back(id);
+  for (const auto& [id, p] : plans_)
+    if (std::find(known.begin(), known.end(), id) == known.end()) known.push_back(id);
+  if (std::find(known.begin(), known.end(), c_.vehicle_id) == known.end())
+    known.push_back(c_.vehicle_id);
+  if (!c_.auto_order) {
+    std::vector<uint32_t> order;
+    for (uint32_t v : c_.priority)
+      if (std::find(known.begin(), known.end(), v) != known.end() || v == c_.vehicle_id)
+        order.push_back(v);
+    return order;
+  }
+  // Auto: nearest to the base first, from what every aircraft holds alike: each vehicle's start
+  // in its epoch k-1 plan, else its latest state. Ties by id.
+  std::vector<std::pair<double, uint32_t>> d;
+  for (uint32_t v : known) {
+    double x = 0, y = 0;
+    auto p = plans_.find(v);
+    auto s = states_.find(v);
+    if (p != plans_.end() && p->second.epoch + 1 == k) {
+      x = p->second.start.x_m;
+      y = p->second.start.y_m;
+    } else if (p != plans_.end()) {
+      const auto pose = PoseAt(p->second, EpochStartNs(k > 0 ? k - 1 : 0));
+      x = pose.x_m;
+      y = pose.y_m;
+    } else if (s != states_.end()) {
+      x = s->second.pose.x_m;
+      y = s->second.pose.y_m;
+    } else {
+      continue;
+    }
+    // Quantise to 1 m so that tiny differences in what two aircraft hold cannot reorder them.
+    d.emplace_back(std::round(std::hypot(x - c_.base.x(), y - c_.base.y())), v);
+  }
+  std::sort(d.begin(), d.end());
+  std::vector<uint32_t> order;
+  for (const auto& [dist, v] : d) order.push_back(v);
+  return order;
+}
+
+int PlannerCore::Position(const std::vector<uint32_t>& order) const {
+  auto it = std::find(order.begin(), order.end(), c_.vehicle_id);
+  return it == order.end() ? -1 : static_cast<int>(it - order.begin());
+}
+
+bool PlannerCore::StartOf(uint32_t v, uint32_t k, models::Pose2* pose, double* speed, double* z,
+                          double* omega, std::vector<double>* rates, bool* extrapolated) const {
+  const int64_t tk = EpochStartNs(k);
+  auto st = states_.find(v);
+  auto pl = plans_.find(v);
+  const bool fresh_state = st != states_.end() &&
+                           static_cast<double>(tk - st->second.stamp_ns) / kNs < c_.state_timeout_s;
+  *extrapolated = false;
+  *omega = c_.airframe.omega_max_rps;
+  if (v == c_.vehicle_id) {
+    if (st == states_.end()) return false;
+    *speed = st->second.speed_mps > 1 ? st->second.speed_mps : c_.airframe.v0_mps;
+    *z = st->second.z_m;
+    *omega = c_.airframe.omega_max_rps;
+    if (pl != plans_.end()) {
+      // From the observed pose, flying the plan being flown, to the epoch start.
+      *pose = PoseAt(pl->second, st->second.pose, st->second.stamp_ns, tk, *speed);
+      *rates = ShiftedRates(pl->second, tk, c_.steps, c_.step_s);
+    } else {
+      *pose = models::UnicycleStep(st->second.pose, 0.0, *speed,
+                                   static_cast<double>(tk - st->second.stamp_ns) / kNs);
+      rates->assign(static_cast<size_t>(c_.steps), 0.0);
+    }
+    return true;
+  }
+  if (pl != plans_.end() && pl->second.epoch == k) {
+    *pose = pl->second.start;
+    *speed = pl->second.speed_mps;
+    *z = pl->second.altitude_m;
+    *omega = pl->second.omega_max_rps;
+    *rates = ShiftedRates(pl->second, tk, c_.steps, c_.step_s);
+    return true;
+  }
+  *extrapolated = true;
+  const bool plan_covers =
+      pl != plans_.end() &&
+      tk < pl->second.start_ns +
+               Ns(pl->second.dt_s * static_cast<double>(pl->second.turn_rates.size()));
+  if (pl != plans_.end() && (plan_covers || !fresh_state)) {
+    *pose = PoseAt(pl->second, tk);
+    *speed = pl->second.speed_mps;
+    *z = pl->second.altitude_m;
+    *omega = pl->second.omega_max_rps;
+    *rates = ShiftedRates(pl->second, tk, c_.steps, c_.step_s);
+    return true;
+  }
+  if (fresh_state) {
+    *speed = st->second.speed_mps > 1 ? st->second.speed_mps : c_.airframe.v0_mps;
+    *z = st->second.z_m;
+    *pose = models::UnicycleStep(st->second.pose, 0.0, *speed,
+                                 static_cast<double>(tk - st->second.stamp_ns) / kNs);
+    rates->assign(static_cast<size_t>(c_.steps), 0.0);
+    return true;
+  }
+  return false;
+}
+
+bool PlannerCore::BuildScenario(uint32_t k, planning::Scenario* s, planning::Plan* start,
+                                int* missing, std::string* error) const {
+  const auto order = Order(k);
+  const int p = Position(order);
+  *missing = 0;
+  if (p < 0) {
+    *error = "vehicle not in the priority order";
+    return false;
+  }
+  s->comm = c_.comm;
+  s->link = link_;
+  s->base = c_.base;
+  s->dt_s = c_.step_s;
+  s->steps = c_.steps;
+  s->rssi_sigma_db = c_.rssi_sigma_db;
+  s->measurements_per_step = c_.measurements_per_step;
+  s->vehicles.clear();
+  s->targets.clear();
+  start->clear();
+  for (int i = 0; i <= p; ++i) {
+    planning::VehicleState vs;
+    models::Pose2 pose;
+    std::vector<double> rates;
+    bool extrapolated = false;
+    if (!StartOf(order[i], k, &pose, &vs.v0_mps, &vs.z_m, &vs.omega_max_rps, &rates,
+                 &extrapolated)) {
+      if (order[i] == c_.vehicle_id) {
+        *error = "no VehicleState of this vehicle yet";
+        return false;
+      }
+      ++*missing;
+      continue;
+    }
+    if (extrapolated) ++*missing;
+    vs.x_m = pose.x_m;
+    vs.y_m = pose.y_m;
+    vs.psi_rad = pose.psi_rad;
+    s->vehicles.push_back(vs);
+    start->push_back(rates);
+  }
+  for (const auto& [id, by_kind] : estimates_) {
+    const EstimateRecord* best = nullptr;
+    auto ukf = by_kind.find(false);
+    auto batch = by_kind.find(true);
+    if (ukf != by_kind.end()) best = &ukf->second;
+    if (batch != by_kind.end() &&
+        (!best || static_cast<double>(best->stamp_ns - batch->second.stamp_ns) / kNs <=
+                      c_.batch_preference_s))
+      best = &batch->second;
+    if (!best) continue;
+    planning::TargetPrior t;
+    t.sensor = planning::Sensor::kRssi;
+    t.mean = best->mean;
+    t.cov = 0.5 * (best->cov + best->cov.transpose());
+    planning::Scenario one = *s;
+    one.targets = {t};
+    if (!planning::Validate(one).empty()) continue;  // a broken estimate is not planned on
+    if (static_cast<int>(s->targets.size()) < planning::kMaxTargets) s->targets.push_back(t);
+  }
+  const std::string v = planning::Validate(*s);
+  if (!v.empty() && !s->targets.empty()) {
+    *error = v;
+    return false;
+  }
+  return true;
+}
+
+PlannerCore::Decision PlannerCore::Tick(int64_t now_ns, double wall_budget_s) {
+  Decision d;
+  const uint32_t k = EpochFor(now_ns);
+  d.epoch = k;
+  if (k == 0 || k <= last_planned_) return d;
+  const int64_t tk = EpochStartNs(k);
+  if (now_ns > tk + Ns(c_.step_s)) {
+    last_planned_ = k;  // too late for this epoch; the next one opens in time
+    d.why = "missed";
+    return d;
+  }
+  const auto order = Order(k);
+  const int p = Position(order);
+  if (p < 0) return d;
+  bool all_held = true;
+  for (int i = 0; i < p; ++i) {
+    auto it = plans_.find(order[i]);
+    if (it == plans_.end() || it->second.epoch != k) all_held = false;
+  }
+  const int64_t deadline = tk - Ns(c_.lead_s) + Ns(c_.slot_s * (p + 1));
+  if (!all_held && now_ns < deadline) return d;
+  d.why = all_held ? "all higher-priority plans held" : "deadline";
+
+  planning::Scenario s;
+  planning::Plan start;
+  int missing = 0;
+  std::string error;
+  if (!BuildScenario(k, &s, &start, &missing, &error)) {
+    d.why = error;
+    return d;
+  }
+  const int me = static_cast<int>(s.vehicles.size()) - 1;
+  const auto t0 = std::chrono::steady_clock::now();
+  planning::PlanResult r;
+  if (s.targets.empty()) {
+    // Nothing to localise yet: hold a gentle orbit so the aircraft stays where it is.
+    r.plan = start;
+    r.plan[me].assign(static_cast<size_t>(c_.steps), 0.5 * s.vehicles[me].omega_max_rps);
+  } else {
+    planning::PlanResult initial;
+    initial.plan = start;
+    planning::GaOptions ga = c_.ga;
+    ga.seed = Mix(Mix(c_.ga.seed, k), c_.vehicle_id);
+    ga.max_seconds = wall_budget_s;
+    r = planning::RefineBestResponse(s, initial, /*rounds=*/1, ga, {me});
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  PlanRecord& out = d.result;
+  out.vehicle_id = c_.vehicle_id;
+  out.epoch = k;
+  out.start_ns = tk;
+  out.dt_s = c_.step_s;
+  out.start = {s.vehicles[me].x_m, s.vehicles[me].y_m, s.vehicles[me].psi_rad};
+  out.speed_mps = s.vehicles[me].v0_mps;
+  out.altitude_m = s.vehicles[me].z_m;
+  out.omega_max_rps = s.vehicles[me].omega_max_rps;
+  out.turn_rates = r.plan[me];
+  for (double& u : out.turn_rates) u = std::clamp(u, -out.omega_max_rps, out.omega_max_rps);
+  models::Pose2 pose = out.start;
+  for (double u : out.turn_rates) {
+    pose = models::UnicycleStep(pose, u, out.speed_mps, out.dt_s);
+    out.predicted.push_back(pose);
+  }
+  out.utility = r.utility;
+  out.planning_time_s = seconds;
+  out.evaluations = static_cast<uint32_t>(r.evaluations);
+  out.priority = static_cast<uint32_t>(p + 1);
+  out.extrapolated = missing > 0;
+  d.missing = missing;
+  d.plan = true;
+  last_planned_ = k;
+  plans_[c_.vehicle_id] = out;
+  return d;
+}
+
+}  // namespace meshsense::planner

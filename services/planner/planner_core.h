@@ -1,0 +1,144 @@
+#pragma once
+// The per-vehicle planner of a distributed hierarchy (thesis ch. 3.1.1, ARCHITECTURE.md "Timing"):
+// the epoch protocol and the scenario it plans, free of DDS so it is tested in-process.
+//
+// Epoch k starts at t_k = k * epoch_s (clock time, ns since the Unix epoch) and covers
+// [t_k, t_k + steps * step_s]. Planning for epoch k opens at t_k - lead_s. The vehicle at priority
+// position p (0 = first) plans as soon as it holds the epoch-k plans of every vehicle before it,
+// or at its deadline t_k - lead_s + (p + 1) * slot_s with the latest plans it has: a missing plan
+// is extrapolated from that vehicle's last plan (shifted in time, padded with straight flight),
+// else the vehicle is assumed straight and level from its last VehicleState. Every plan starts at
+// the predicted state at t_k, so planning latency never bends the flown path.
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "common/models/link.h"
+#include "common/models/unicycle.h"
+#include "common/planning/ga.h"
+#include "common/planning/scenario.h"
+
+namespace meshsense::planner {
+
+struct PlannerConfig {
+  uint32_t vehicle_id = 1;
+  /// Vehicle ids in priority order (the "given" order), or empty with auto_order.
+  std::vector<uint32_t> priority;
+  bool auto_order = false;
+  double epoch_s = 5.0;
+  double step_s = 1.0;
+  int steps = 10;
+  double lead_s = 4.0;
+  double slot_s = 0.8;
+  planning::Comm comm = planning::Comm::kMultihop;
+  models::LinkModel link_prior = models::LinkModel::Thesis();
+  Eigen::Vector3d base = Eigen::Vector3d(0, 0, 2);
+  double rssi_sigma_db = 2.9;
+  double measurements_per_step = 5.0;  ///< beacons per second x step
+  planning::GaOptions ga;              ///< max_seconds is a wall-clock budget
+  models::Airframe airframe = models::Airframe::Tempest();
+  double altitude_m = 100.0;
+  /// A higher-priority vehicle's state older than this is not used [s].
+  double state_timeout_s = 30.0;
+  /// Prefer the batch estimate when it is no older than the UKF's by more than this [s].
+  double batch_preference_s = 10.0;
+};
+
+/// A vehicle's observed state (from VehicleState).
+struct Observed {
+  int64_t stamp_ns = 0;
+  models::Pose2 pose;
+  double z_m = 100;
+  double speed_mps = 18;
+};
+
+/// A plan as exchanged on the Plan topic.
+struct PlanRecord {
+  uint32_t vehicle_id = 0;
+  uint32_t epoch = 0;
+  int64_t start_ns = 0;
+  double dt_s = 1.0;
+  models::Pose2 start;
+  double speed_mps = 18;
+  double altitude_m = 100;
+  double omega_max_rps = 0.314;
+  std::vector<double> turn_rates;
+  std::vector<models::Pose2> predicted;  ///< end of each step
+  double utility = 0;
+  double planning_time_s = 0;
+  uint32_t evaluations = 0;
+  uint32_t priority = 0;
+  bool extrapolated = false;  ///< planned with extrapolated or missing higher-priority plans
+};
+
+struct EstimateRecord {
+  int64_t stamp_ns = 0;
+  bool batch = false;
+  Eigen::Vector4d mean = Eigen::Vector4d::Zero();
+  Eigen::Matrix4d cov = Eigen::Matrix4d::Identity();
+};
+
+/// Where the pose of a plan-following vehicle is at time t: from a plan's start (or from an
+/// observed pose at `from_ns`), flying the plan's turn rates, straight after it ends.
+models::Pose2 PoseAt(const PlanRecord& plan, int64_t t_ns);
+models::Pose2 PoseAt(const PlanRecord& plan, const models::Pose2& from, int64_t from_ns,
+                     int64_t t_ns, double speed_mps);
+/// The turn rates of `plan` over [t_ns, t_ns + steps * dt] (shifted, padded with 0).
+std::vector<double> ShiftedRates(const PlanRecord& plan, int64_t t_ns, int steps, double dt_s);
+
+class PlannerCore {
+ public:
+  explicit PlannerCore(PlannerConfig config);
+
+  void OnVehicleState(uint32_t vehicle_id, const Observed& state);
+  void OnPlan(const PlanRecord& plan);
+  void OnEstimate(uint32_t emitter_id, const EstimateRecord& e);
+  void OnLinkModel(const models::LinkModel& link) { link_ = link; }
+
+  /// Clock time of epoch k's start.
+  int64_t EpochStartNs(uint32_t k) const;
+  /// The epoch whose planning window is open at now_ns.
+  uint32_t EpochFor(int64_t now_ns) const;
+
+  /// What Tick decided.
+  struct Decision {
+    bool plan = false;  ///< a plan was made (in `result`)
+    uint32_t epoch = 0;
+    std::string why;  ///< "all plans held", "deadline", ...
+    int missing = 0;  ///< higher-priority plans extrapolated or absent
+    PlanRecord result;
+  };
+  /// Call often (every 100 ms of clock time at least); plans when the protocol says so.
+  /// `wall_budget_s` caps the optimiser's wall time this epoch (0: evaluations only,
+  /// deterministic).
+  Decision Tick(int64_t now_ns, double wall_budget_s = 0.0);
+
+  /// The priority order for epoch k (vehicle ids) and this vehicle's position in it (-1: absent).
+  std::vector<uint32_t> Order(uint32_t k) const;
+  int Position(const std::vector<uint32_t>& order) const;
+  /// The scenario this vehicle would plan for epoch k now (for tests and diagnostics).
+  bool BuildScenario(uint32_t k, planning::Scenario* s, planning::Plan* start, int* missing,
+                     std::string* error) const;
+
+  const std::map<uint32_t, PlanRecord>& plans() const { return plans_; }
+  uint32_t last_planned_epoch() const { return last_planned_; }
+
+ private:
+  std::optional<PlanRecord> LatestPlan(uint32_t vehicle) const;
+  bool StartOf(uint32_t vehicle, uint32_t k, models::Pose2* pose, double* speed, double* z,
+               double* omega, std::vector<double>* rates, bool* extrapolated) const;
+
+  PlannerConfig c_;
+  models::LinkModel link_;
+  std::map<uint32_t, Observed> states_;
+  std::map<uint32_t, PlanRecord> plans_;  // latest plan per vehicle (highest epoch)
+  std::map<uint32_t, std::map<bool, EstimateRecord>> estimates_;
+  uint32_t last_planned_ = 0;
+};
+
+}  // namespace meshsense::planner

@@ -1,0 +1,189 @@
+#include "planner_node.h"
+
+#include <cmath>
+
+#include <spdlog/spdlog.h>
+
+namespace meshsense::planner {
+
+namespace {
+
+bool Finite(std::initializer_list<double> v) {
+  for (double x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
+
+PlanRecord FromMsg(const msg::Plan& m) {
+  PlanRecord p;
+  p.vehicle_id = m.vehicle_id();
+  p.epoch = m.epoch();
+  p.start_ns = m.start_ns();
+  p.dt_s = m.dt_s();
+  p.start = {m.x0_m(), m.y0_m(), m.psi0_rad()};
+  p.speed_mps = m.speed_mps();
+  p.altitude_m = m.altitude_m();
+  p.turn_rates = m.turn_rates();
+  for (const auto& q : m.predicted()) p.predicted.push_back({q.x_m(), q.y_m(), q.psi_rad()});
+  p.utility = m.utility();
+  p.priority = m.priority();
+  p.extrapolated = (m.flags() & 1) != 0;
+  double w = 0;
+  for (double u : p.turn_rates) w = std::max(w, std::abs(u));
+  p.omega_max_rps = std::max(w, 0.1);
+  return p;
+}
+
+msg::Plan ToMsg(const PlanRecord& p, uint32_t node) {
+  msg::Plan m;
+  m.vehicle_id(p.vehicle_id);
+  m.node_id(node);
+  m.epoch(p.epoch);
+  m.start_ns(p.start_ns);
+  m.dt_s(p.dt_s);
+  m.x0_m(p.start.x_m);
+  m.y0_m(p.start.y_m);
+  m.psi0_rad(p.start.psi_rad);
+  m.speed_mps(p.speed_mps);
+  m.altitude_m(p.altitude_m);
+  m.turn_rates(p.turn_rates);
+  for (const auto& q : p.predicted) {
+    msg::PlanPoint pt;
+    pt.x_m(static_cast<float>(q.x_m));
+    pt.y_m(static_cast<float>(q.y_m));
+    pt.psi_rad(static_cast<float>(q.psi_rad));
+    m.predicted().push_back(pt);
+  }
+  m.utility(p.utility);
+  m.planning_time_s(p.planning_time_s);
+  m.evaluations(p.evaluations);
+  m.priority(p.priority);
+  m.flags(p.extrapolated ? 1 : 0);
+  return m;
+}
+
+}  // namespace
+
+PlannerConfig ConfigFrom(const Config& c, uint32_t node_id) {
+  PlannerConfig p;
+  p.vehicle_id = c.Get<uint32_t>("vehicle_id", node_id);
+  const std::string order = c.GetChoice("order", "given", {"given", "auto"});
+  p.auto_order = order == "auto";
+  for (int64_t v : c.GetList<int64_t>("priority", {1, 2, 3, 4, 5, 6, 7, 8})) {
+    if (v < 1 || v > 200) c.Fail("priority", "vehicle ids must be in [1, 200]");
+    p.priority.push_back(static_cast<uint32_t>(v));
+  }
+  if (!p.auto_order &&
+      std::find(p.priority.begin(), p.priority.end(), p.vehicle_id) == p.priority.end())
+    c.Fail("priority", "does not list this vehicle (" + std::to_string(p.vehicle_id) + ")");
+  p.epoch_s = c.GetInRange<double>("epoch_s", 5.0, 0.5, 600.0);
+  p.step_s = c.GetInRange<double>("step_s", 1.0, 0.05, 60.0);
+  p.steps = c.GetInRange<int>("steps", 10, 1, planning::kMaxSteps);
+  p.lead_s = c.GetInRange<double>("lead_s", 4.0, 0.0, 600.0);
+  p.slot_s = c.GetInRange<double>("slot_s", 0.8, 0.0, 60.0);
+  if (p.lead_s >= p.epoch_s) c.Fail("lead_s", "must be shorter than epoch_s");
+  if (p.steps * p.step_s < p.epoch_s)
+    c.Fail("steps", "the horizon (steps x step_s) must cover one epoch");
+  const std::string comm = c.GetChoice("comm", "multihop", {"perfect", "direct", "multihop"});
+  planning::ParseComm(comm, &p.comm);
+  p.link_prior = models::LinkModel::Erfc(c.GetInRange<double>("link.center_m", 461.0, 1.0, 1e5),
+                                         c.GetInRange<double>("link.width_m", 195.0, 1.0, 1e5),
+                                         c.GetInRange<double>("link.offset", 0.085, 0.0, 0.99));
+  const auto base = c.GetList<double>("base", {0.0, 0.0, 2.0});
+  if (base.size() != 3) c.Fail("base", "expected [x_m, y_m, z_m]");
+  p.base = Eigen::Vector3d(base[0], base[1], base[2]);
+  p.rssi_sigma_db = c.GetInRange<double>("rssi_sigma_db", 2.9, 0.01, 100.0);
+  p.measurements_per_step = c.GetInRange<double>("measurements_per_step", 5.0, 0.01, 1000.0);
+  try {
+    p.airframe = models::Airframe::ByName(c.Get<std::string>("airframe", "tempest"));
+  } catch (const std::invalid_argument& e) {
+    c.Fail("airframe", e.what());
+  }
+  p.altitude_m = c.GetInRange<double>("altitude_m", 100.0, 1.0, 5000.0);
+  p.ga.population = c.GetInRange<int>("ga.population", p.ga.population, 4, 1000);
+  p.ga.max_evaluations = c.GetInRange<int>("ga.max_evaluations", 5000, 10, 10000000);
+  p.ga.seed = c.Get<uint64_t>("ga.seed", 1);
+  p.state_timeout_s = c.GetInRange<double>("state_timeout_s", 30.0, 0.1, 3600.0);
+  return p;
+}
+
+PlannerNode::PlannerNode(Service& s)
+    : s_(s),
+      core_(ConfigFrom(s.section(), s.node_id())),
+      states_(s.participant()),
+      plans_in_(s.participant()),
+      estimates_(s.participant()),
+      links_(s.participant()),
+      plans_out_(s.participant()) {
+  const Config& c = s.section();
+  // The optimiser's budget in clock seconds (wall = budget / sim speed): an epoch that runs out of
+  // it still publishes the best plan found.
+  budget_clock_s_ = c.GetInRange<double>("budget_s", 0.5, 0.001, 60.0);
+  const bool use_link_model = c.Get<bool>("use_link_model", true);
+  auto& h = s.health();
+  for (const char* n :
+       {"epochs", "deadline_epochs", "missing_plans", "planning_ms_last", "planning_ms_max",
+        "utility_milli", "rejected_states", "rejected_plans", "rejected_estimates"})
+    h.Counter(n);
+  s.loop().OnData(states_, [this](const msg::VehicleState& v, const auto&) {
+    if (!Finite({v.x_m(), v.y_m(), v.z_m(), v.psi_rad(), v.speed_mps()}) || v.vehicle_id() == 0) {
+      s_.health().Reject("rejected_states", "VehicleState with a non-finite field");
+      return;
+    }
+    core_.OnVehicleState(v.vehicle_id(),
+                         {v.stamp_ns(), {v.x_m(), v.y_m(), v.psi_rad()}, v.z_m(), v.speed_mps()});
+  });
+  s.loop().OnData(plans_in_, [this](const msg::Plan& m, const auto&) {
+    bool ok = m.vehicle_id() != 0 && m.dt_s() > 0 &&
+              Finite({m.x0_m(), m.y0_m(), m.psi0_rad(), m.speed_mps(), m.dt_s()});
+    for (double u : m.turn_rates()) ok = ok && std::isfinite(u) && std::abs(u) < 10.0;
+    if (!ok) {
+      s_.health().Reject("rejected_plans", "Plan with a non-finite or impossible field");
+      return;
+    }
+    core_.OnPlan(FromMsg(m));
+  });
+  s.loop().OnData(estimates_, [this](const msg::TargetEstimate& e, const auto&) {
+    Eigen::Vector4d mean;
+    Eigen::Matrix4d cov;
+    for (int i = 0; i < 4; ++i) mean[i] = e.mean()[i];
+    for (int i = 0; i < 16; ++i) cov(i / 4, i % 4) = e.covariance()[i];
+    if (!mean.allFinite() || !cov.allFinite()) {
+      s_.health().Reject("rejected_estimates", "TargetEstimate with a non-finite field");
+      return;
+    }
+    core_.OnEstimate(e.emitter_id(),
+                     {e.stamp_ns(), e.estimator() == msg::ESTIMATOR_BATCH, mean, cov});
+  });
+  if (use_link_model) {
+    s.loop().OnData(links_, [this](const msg::LinkModel& m, const auto&) {
+      if (m.source() == msg::LINK_PRIOR || !Finite({m.center_m(), m.width_m(), m.offset()}) ||
+          m.width_m() <= 0)
+        return;
+      core_.OnLinkModel(models::LinkModel::Erfc(m.center_m(), m.width_m(), m.offset()));
+    });
+  }
+  s.loop().Every(s.clock(), 0.1, [this] { Tick(); });
+}
+
+void PlannerNode::Tick() {
+  if (!s_.clock().Valid()) return;
+  // The wall-clock budget follows the clock's speed.
+  const auto d =
+      core_.Tick(s_.clock().NowNs(), budget_clock_s_ / std::max(1e-3, s_.clock().Speed()));
+  if (!d.plan) return;
+  auto& h = s_.health();
+  h.Counter("epochs").fetch_add(1);
+  if (d.why == "deadline") h.Counter("deadline_epochs").fetch_add(1);
+  h.Counter("missing_plans").fetch_add(static_cast<uint64_t>(d.missing));
+  const uint64_t ms = static_cast<uint64_t>(std::llround(d.result.planning_time_s * 1000.0));
+  h.Set("planning_ms_last", ms);
+  if (ms > h.Value("planning_ms_max")) h.Set("planning_ms_max", ms);
+  h.Set("utility_milli", static_cast<uint64_t>(std::max(0.0, d.result.utility * 1000.0)));
+  plans_out_.Write(ToMsg(d.result, s_.node_id()));
+  spdlog::debug("epoch {}: priority {}, J {:.3f}, {} evaluations in {:.1f} ms ({}, {} missing)",
+                d.epoch, d.result.priority, d.result.utility, d.result.evaluations,
+                d.result.planning_time_s * 1e3, d.why, d.missing);
+}
+
+}  // namespace meshsense::planner
