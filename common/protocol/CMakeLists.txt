@@ -15,3 +15,5 @@ meshsense_test(geodetic_test
   SOURCES test/geodetic_test.cc
   DEPS meshsense::protocol
   LABELS unit)
+target_compile_definitions(mavlink_codec_test PRIVATE MESHSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(can_frames_test PRIVATE MESHSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

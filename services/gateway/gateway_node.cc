@@ -119,7 +119,10 @@ GatewayNode::GatewayNode(Service& s)
   io_ = std::thread([this] { IoThread(); });
 
   s.loop().OnData(plans_, [this](const msg::Plan& plan, const auto&) {
-    if (!s_.clock().Valid()) return;
+    if (!s_.clock().Valid()) {  // no SimClock yet: judge it at the first tick
+      early_plans_.push_back(plan);
+      return;
+    }
     core_.OnPlan(plan, s_.clock().NowNs());
   });
   s.loop().OnNotify(notifier_, [this] {
@@ -204,6 +207,8 @@ void GatewayNode::IoThread() {
 
 void GatewayNode::OnCommandTick() {
   if (!s_.clock().Valid()) return;
+  for (const auto& p : early_plans_) core_.OnPlan(p, s_.clock().NowNs());
+  early_plans_.clear();
   const Actions a = core_.Tick(s_.clock().NowNs());
   std::vector<std::pair<std::string, uint64_t>> counters;
   {

@@ -122,7 +122,7 @@ TEST(CanFrames, TextFormRoundTrips) {
 
 std::string CorpusPath() {
   const char* src = std::getenv("MESHSENSE_SOURCE_DIR");
-  return std::string(src ? src : ".") + "/tests/corpus/can/frames.txt";
+  return std::string(src && *src ? src : MESHSENSE_SOURCE_DIR) + "/tests/corpus/can/frames.txt";
 }
 
 // tests/corpus/can/frames.txt: "<candump frame> <expected result>" per line, for vehicle 1;

@@ -213,7 +213,7 @@ TEST(MavlinkCodec, SeqWrapsWithoutCountingAGap) {
 
 std::string CorpusDir() {
   const char* src = std::getenv("MESHSENSE_SOURCE_DIR");
-  return std::string(src ? src : ".") + "/tests/corpus/mavlink";
+  return std::string(src && *src ? src : MESHSENSE_SOURCE_DIR) + "/tests/corpus/mavlink";
 }
 
 struct CorpusCase {
