@@ -2,8 +2,18 @@
 # information), the GA, the hierarchical / centralised planners and the receding-horizon loop.
 # Pure C++ and Eigen: no DDS, no I/O.
 meshsense_library(planning
-  SOURCES scenario.cc utility.cc full_mi.cc ga.cc planner.cc
+  SOURCES scenario.cc utility.cc full_mi.cc ga.cc planner.cc experiments.cc
   PUBLIC_DEPS meshsense::models Eigen3::Eigen)
+
+# The eval-utility document (CONTRACTS.md), kept out of the core so it needs no JSON library.
+meshsense_library(planning_json
+  SOURCES scenario_json.cc
+  PUBLIC_DEPS meshsense::planning nlohmann_json::nlohmann_json)
+
+# The receding-horizon closed loop and the chapter-6 experiments (needs the estimation core's UKF).
+meshsense_library(planning_sim
+  SOURCES closed_loop.cc loop_experiments.cc
+  PUBLIC_DEPS meshsense::planning meshsense::estimation)
 
 meshsense_test(planning_test
   SOURCES test/utility_test.cc test/full_mi_test.cc test/ga_test.cc test/planner_test.cc

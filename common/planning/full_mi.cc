@@ -75,7 +75,6 @@ double FullMutualInformation(const Scenario& s, const Plan& plan, std::vector<do
     for (int n = 0; n < nv; ++n) at[n] = pos[n][t];
     DeliveryProbabilities(s, at.data(), nv, &beta[t * nv]);
   }
-  const double m = std::sqrt(s.measurements_per_step);
   std::vector<Vec4> rows(nv * T);
   double total = 0.0;
   if (per_target) per_target->clear();
@@ -83,13 +82,7 @@ double FullMutualInformation(const Scenario& s, const Plan& plan, std::vector<do
     const bool cv = target.sensor == Sensor::kBearing;
     for (int t = 0; t < T; ++t) {
       const Vec4 mu = PredictMean(s, target, t + 1);
-      for (int n = 0; n < nv; ++n) {
-        const Vec3& p = pos[n][t];
-        rows[t * nv + n] =
-            cv ? Vec4(models::BearingJacobian(mu, Eigen::Vector2d(p[0], p[1])).transpose() *
-                      (m / s.bearing_sigma_rad))
-               : Vec4(models::RssiJacobian(mu, p).transpose() * (m / s.rssi_sigma_db));
-      }
+      for (int n = 0; n < nv; ++n) rows[t * nv + n] = ScaledRow(s, target, mu, pos[n][t]);
     }
     Tree tree;
     tree.vehicles = nv;

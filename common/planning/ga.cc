@@ -186,4 +186,75 @@ GaResult MaximiseGa(const Objective& f, int steps, double bound,
   return result;
 }
 
+GaResult LocalAscent(const Objective& f, int dim, double bound, const std::vector<double>& x0,
+                     int max_evaluations) {
+  const auto start = Clock::now();
+  GaResult r;
+  std::vector<double> x(dim), g(dim), xn(dim), gn(dim), xt(dim);
+  for (int i = 0; i < dim; ++i)
+    x[i] = std::clamp(i < static_cast<int>(x0.size()) ? x0[i] : 0.0, -bound, bound);
+  auto eval = [&](const std::vector<double>& v) {
+    ++r.evaluations;
+    const double y = f(v.data());
+    return std::isfinite(y) ? y : -std::numeric_limits<double>::infinity();
+  };
+  double fx = eval(x);
+  const double h = 1e-6 * std::max(bound, 1e-9);
+  auto gradient = [&](const std::vector<double>& at, double f_at, std::vector<double>* out) {
+    xt = at;
+    for (int i = 0; i < dim; ++i) {
+      // Step inwards at the upper bound so the probe stays feasible.
+      const double step = at[i] + h > bound ? -h : h;
+      xt[i] = at[i] + step;
+      (*out)[i] = (eval(xt) - f_at) / step;
+      xt[i] = at[i];
+    }
+  };
+  auto project = [&](const std::vector<double>& from, const std::vector<double>& dir, double a,
+                     std::vector<double>* out) {
+    for (int i = 0; i < dim; ++i) (*out)[i] = std::clamp(from[i] + a * dir[i], -bound, bound);
+  };
+  if (dim > 0 && max_evaluations > dim + 2) {
+    gradient(x, fx, &g);
+    double gnorm = 0;
+    for (double v : g) gnorm += v * v;
+    double alpha = gnorm > 0 ? 0.1 * bound / std::sqrt(gnorm / dim) : 0.0;
+    while (r.evaluations + dim + 2 <= max_evaluations && alpha > 0) {
+      double fn = -std::numeric_limits<double>::infinity();
+      bool accepted = false;
+      for (int tries = 0; tries < 8 && r.evaluations < max_evaluations; ++tries) {
+        project(x, g, alpha, &xn);
+        fn = eval(xn);
+        if (fn > fx) {
+          accepted = true;
+          break;
+        }
+        alpha *= 0.25;
+      }
+      if (!accepted) break;
+      if (r.evaluations + dim + 1 > max_evaluations) {
+        x = xn;
+        fx = fn;
+        break;
+      }
+      gradient(xn, fn, &gn);
+      // Barzilai-Borwein step for ascent: |s^T s / s^T y| with s = dx, y = dg.
+      double ss = 0, sy = 0;
+      for (int i = 0; i < dim; ++i) {
+        const double sx = xn[i] - x[i], yg = gn[i] - g[i];
+        ss += sx * sx;
+        sy += sx * yg;
+      }
+      x.swap(xn);
+      g.swap(gn);
+      fx = fn;
+      alpha = std::abs(sy) > 1e-300 ? std::min(ss / std::abs(sy), 1e3 * bound) : alpha * 2;
+    }
+  }
+  r.u = x;
+  r.value = fx;
+  r.seconds = Seconds(start);
+  return r;
+}
+
 }  // namespace meshsense::planning

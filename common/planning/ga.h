@@ -33,6 +33,17 @@ struct GaOptions {
   /// Steps per gene: the turn rate is held for `block` steps (1: one gene per step).
   int block = 1;
   uint64_t seed = 1;
+  /// Used by the planners (planner.h), not by MaximiseGa: also seed with pursuit trajectories
+  /// towards the targets, the base and the other vehicles (GuidanceSeeds).
+  bool guidance_seeds = true;
+  /// Used by the planners: the share of the budget spent polishing the GA's best plan with
+  /// LocalAscent at full time resolution.
+  double polish_fraction = 0.3;
+  /// Used by the planners when the scenario has a listening radius: the objective is
+  /// J - approach_weight * (distance [km] from the vehicle's last planned position to the nearest
+  /// target estimate), a tie-break that makes a vehicle with nothing in earshot head for the
+  /// targets instead of wandering off. Small enough never to trade against real information.
+  double approach_weight = 1e-6;
 };
 
 struct GaResult {
@@ -51,6 +62,13 @@ using Objective = std::function<double(const double* u)>;
 /// population in order (extra seeds are dropped); random sequences fill the rest.
 GaResult MaximiseGa(const Objective& f, int steps, double bound,
                     const std::vector<std::vector<double>>& seeds, const GaOptions& options);
+
+/// Local polish of x0 within [-bound, bound]^dim: projected gradient ascent with forward-difference
+/// gradients (dim + 1 evaluations each), Barzilai-Borwein steps and backtracking; stops after
+/// `max_evaluations` or when a step no longer improves. Returns the best point and its value
+/// (never worse than x0).
+GaResult LocalAscent(const Objective& f, int dim, double bound, const std::vector<double>& x0,
+                     int max_evaluations);
 
 /// The thesis's seeds: `previous` shifted by `shift` steps and padded with straight flight (when
 /// given), then straight, hard left (-bound) and hard right (+bound).

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
+#include "common/models/bearing.h"
 #include "common/planning/rng.h"
 #include "common/planning/utility.h"
 
@@ -38,6 +40,161 @@ GaOptions ForVehicle(const GaOptions& ga, int vehicle, int pass) {
 
 bool Improves(double v, double j) { return v > j + 1e-12 * std::max(1.0, std::abs(j)); }
 
+// Saturated pursuit: aim(t) is the point to steer at during step t.
+template <typename Aim>
+std::vector<double> Pursue(const Scenario& s, const VehicleState& v, Aim aim) {
+  std::vector<double> u(s.steps);
+  VehicleState cur = v;
+  for (int t = 0; t < s.steps; ++t) {
+    const Eigen::Vector2d a = aim(t);
+    const double want = std::atan2(a[1] - cur.y_m, a[0] - cur.x_m);
+    u[t] = std::clamp(models::WrapAngle(want - cur.psi_rad), -v.omega_max_rps, v.omega_max_rps);
+    cur = Advance(cur, &u[t], 1, s.dt_s);
+  }
+  return u;
+}
+
+using Aims = std::vector<std::vector<Eigen::Vector2d>>;  // [aim][t]
+
+// Targets first (the first `targets` aims), then the base, base-target midpoints, the other
+// vehicles and base-vehicle midpoints.
+Aims PursuitAims(const Scenario& s, const std::vector<std::vector<Vec3>>& others) {
+  Aims aims;
+  const Eigen::Vector2d base(s.base[0], s.base[1]);
+  auto add = [&](auto point) {
+    std::vector<Eigen::Vector2d> a(s.steps);
+    for (int t = 0; t < s.steps; ++t) a[t] = point(t);
+    aims.push_back(std::move(a));
+  };
+  auto target = [&](const TargetPrior& tg, int t) {
+    const Vec4 m = PredictMean(s, tg, t + 1);
+    return Eigen::Vector2d(m[0], m[1]);
+  };
+  for (const TargetPrior& tg : s.targets) add([&](int t) { return target(tg, t); });
+  add([&](int) { return base; });
+  for (const TargetPrior& tg : s.targets)
+    add([&](int t) { return Eigen::Vector2d(0.5 * (target(tg, t) + base)); });
+  for (const auto& path : others) {
+    if (static_cast<int>(path.size()) < s.steps) continue;
+    add([&](int t) { return Eigen::Vector2d(path[t][0], path[t][1]); });
+    add([&](int t) {
+      return Eigen::Vector2d(0.5 * (Eigen::Vector2d(path[t][0], path[t][1]) + base));
+    });
+  }
+  return aims;
+}
+
+struct Scored {
+  std::vector<double> u;
+  double value;
+};
+
+// Pursuit-primitive search for vehicle n: pursue one aim; pursue a, then switch to b; or (among
+// targets) a, b, c with two switches. Switch times on a grid of step g (coarsened until the
+// candidates fit the budget). Returns the best `keep`, best first.
+std::vector<Scored> PursuitSearch(const Scenario& s, int n, const Aims& aims, int targets,
+                                  const Objective& f, int budget, int keep, int* used) {
+  const int A = static_cast<int>(aims.size()), T = s.steps;
+  const VehicleState& v = s.vehicles[n];
+  int g = std::max(1, static_cast<int>(std::lround(T / 12.0)));
+  auto count = [&](int gg, bool triples) {
+    const int sw = (T - 1) / gg;
+    long c = A + static_cast<long>(A) * (A - 1) * sw;
+    if (triples)
+      c += static_cast<long>(targets) * (targets - 1) * (targets - 2) * sw * (sw - 1) / 2;
+    return c;
+  };
+  bool triples = targets >= 3;
+  while (count(g, triples) > budget && g < T) g *= 2;
+  if (count(g, triples) > budget) triples = false;
+  std::vector<Scored> all;
+  auto score = [&](int a, int b, int c, int t1, int t2) {
+    if (static_cast<int>(all.size()) >= budget) return;
+    std::vector<double> u = Pursue(s, v, [&](int t) {
+      const int which = t < t1 ? a : t < t2 ? b : c;
+      return aims[which][t];
+    });
+    const double val = f(u.data());
+    all.push_back({std::move(u), val});
+  };
+  for (int a = 0; a < A; ++a) score(a, a, a, T, T);
+  for (int a = 0; a < A; ++a)
+    for (int b = 0; b < A; ++b) {
+      if (a == b) continue;
+      for (int t1 = g; t1 < T; t1 += g) score(a, b, b, t1, T);
+    }
+  if (triples)
+    for (int a = 0; a < targets; ++a)
+      for (int b = 0; b < targets; ++b)
+        for (int c = 0; c < targets; ++c) {
+          if (a == b || b == c || a == c) continue;
+          for (int t1 = g; t1 < T; t1 += g)
+            for (int t2 = t1 + g; t2 < T; t2 += g) score(a, b, c, t1, t2);
+        }
+  *used = static_cast<int>(all.size());
+  const int k = std::min<int>(keep, all.size());
+  std::partial_sort(all.begin(), all.begin() + k, all.end(),
+                    [](const Scored& x, const Scored& y) { return x.value > y.value; });
+  all.resize(k);
+  return all;
+}
+
+// Optimises vehicle n (slot `slot` of ev) given the others' cached plans: the thesis's seeds
+// (`first`, if given, ahead of them), then with ga.guidance_seeds a pursuit-primitive search on
+// up to a third of the budget whose best plans seed the GA.
+GaResult OptimiseVehicle(const Scenario& s, UtilityEvaluator* ev, int slot, int n,
+                         const GaOptions& ga, const std::vector<double>* first,
+                         const std::vector<double>* prev, int shift) {
+  const double bound = s.vehicles[n].omega_max_rps;
+  std::vector<std::vector<double>> seeds;
+  if (first) seeds.push_back(*first);
+  for (auto& x : ThesisSeeds(s.steps, bound, prev, shift)) seeds.push_back(std::move(x));
+  // Tie-break towards the targets when nothing is in earshot (see GaOptions::approach_weight).
+  std::vector<Eigen::Vector2d> goals;
+  if (s.listen_radius_m > 0 && ga.approach_weight > 0)
+    for (const TargetPrior& tg : s.targets) {
+      const Vec4 m = PredictMean(s, tg, s.steps);
+      goals.emplace_back(m[0], m[1]);
+    }
+  const Objective f = [&](const double* u) {
+    const double j = ev->EvaluateCandidate(slot, u);
+    if (goals.empty()) return j;
+    const Vec3& end = ev->candidate_position(s.steps - 1);
+    double d = std::numeric_limits<double>::infinity();
+    for (const auto& g : goals) d = std::min(d, std::hypot(end[0] - g[0], end[1] - g[1]));
+    return j - ga.approach_weight * d * 1e-3;
+  };
+  int used = 0;
+  if (ga.guidance_seeds) {
+    std::vector<std::vector<Vec3>> others;
+    for (int k = 0; k < ev->slots(); ++k) {
+      if (k == slot) continue;
+      const Vec3* p = &ev->position(k, 0);
+      others.emplace_back(p, p + s.steps);
+    }
+    const Aims aims = PursuitAims(s, others);
+    const int keep = std::max(1, ga.population / 2);
+    for (auto& sc : PursuitSearch(s, n, aims, static_cast<int>(s.targets.size()), f,
+                                  ga.max_evaluations / 3, keep, &used))
+      seeds.push_back(std::move(sc.u));
+  }
+  const int polish =
+      static_cast<int>(std::clamp(ga.polish_fraction, 0.0, 0.9) * ga.max_evaluations);
+  GaOptions o = ga;
+  o.max_evaluations = std::max(o.population, ga.max_evaluations - used - polish);
+  GaResult g = MaximiseGa(f, s.steps, bound, seeds, o);
+  g.evaluations += used;
+  if (polish > s.steps + 2) {
+    GaResult l = LocalAscent(f, s.steps, bound, g.u, polish);
+    g.evaluations += l.evaluations;
+    if (l.value > g.value) {
+      g.u = l.u;
+      g.value = l.value;
+    }
+  }
+  return g;
+}
+
 }  // namespace
 
 PlanResult PlanHierarchical(const Scenario& s, const std::vector<int>& order, const GaOptions& ga,
@@ -51,13 +208,10 @@ PlanResult PlanHierarchical(const Scenario& s, const std::vector<int>& order, co
     std::vector<int> listed(order.begin(), order.begin() + i + 1);
     if (!ev.Init(s, listed).empty()) return r;
     for (size_t k = 0; k < i; ++k) ev.SetPlan(static_cast<int>(k), r.plan[order[k]].data());
-    const double bound = s.vehicles[n].omega_max_rps;
     const std::vector<double>* prev =
         previous && static_cast<int>(previous->size()) > n ? &(*previous)[n] : nullptr;
-    const auto seeds = ThesisSeeds(s.steps, bound, prev, shift);
-    const int slot = static_cast<int>(i);
-    GaResult g = MaximiseGa([&](const double* u) { return ev.EvaluateCandidate(slot, u); }, s.steps,
-                            bound, seeds, ForVehicle(ga, n, 0));
+    GaResult g =
+        OptimiseVehicle(s, &ev, static_cast<int>(i), n, ForVehicle(ga, n, 0), nullptr, prev, shift);
     r.plan[n] = g.u;
     r.evaluations += g.evaluations;
   }
@@ -93,7 +247,7 @@ PlanResult PlanHierarchicalDiscrete(const Scenario& s, const std::vector<int>& o
 }
 
 PlanResult RefineBestResponse(const Scenario& s, const PlanResult& start, int rounds,
-                              const GaOptions& ga, std::vector<int> order) {
+                              const GaOptions& ga, std::vector<int> order, double min_gain) {
   PlanResult r = start;
   if (order.empty()) {
     order.resize(s.vehicles.size());
@@ -105,23 +259,20 @@ PlanResult RefineBestResponse(const Scenario& s, const PlanResult& start, int ro
   double j = ev.Evaluate();
   r.utility = j;
   for (int round = 0; round < rounds; ++round) {
-    bool improved = false;
+    const double j_round = j;
     for (int n : order) {
-      const double bound = s.vehicles[n].omega_max_rps;
-      auto seeds = ThesisSeeds(s.steps, bound, nullptr, 0);
-      seeds.insert(seeds.begin(), r.plan[n]);
-      GaResult g = MaximiseGa([&](const double* u) { return ev.EvaluateCandidate(n, u); }, s.steps,
-                              bound, seeds, ForVehicle(ga, n, 1 + round));
+      const std::vector<double> current = r.plan[n];
+      GaResult g =
+          OptimiseVehicle(s, &ev, n, n, ForVehicle(ga, n, 1 + round), &current, nullptr, 0);
       r.evaluations += g.evaluations;
       if (Improves(g.value, j)) {
         r.plan[n] = g.u;
         ev.SetPlan(n, g.u.data());
         j = ev.Evaluate();
-        improved = true;
       }
     }
     ++r.rounds;
-    if (!improved) break;
+    if (!(j > j_round + min_gain * std::max(1e-12, std::abs(j_round)))) break;
   }
   r.utility = j;
   return r;
@@ -148,7 +299,7 @@ std::vector<int> OrderFor(const Scenario& s, Ordering o) {
 
 PlanResult PlanEpoch(const Scenario& s, const PlannerOptions& o, const Plan* previous, int shift) {
   PlanResult r = PlanHierarchical(s, OrderFor(s, o.ordering), o.ga, previous, shift);
-  if (o.ordering == Ordering::kAuto && o.refine_rounds > 0) {
+  if (o.ordering == Ordering::kAuto && o.refine_rounds > 0 && s.vehicles.size() > 1) {
     std::vector<int> order = r.order;
     r = RefineBestResponse(s, r, o.refine_rounds, o.ga, order);
     r.order = order;

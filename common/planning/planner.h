@@ -41,9 +41,10 @@ PlanResult PlanHierarchicalDiscrete(const Scenario& s, const std::vector<int>& o
 
 /// Best-response refinement: each vehicle in `order` (empty: as listed) re-plans against all the
 /// others' current plans, maximising the full J; a plan is kept only if J rises, so J never
-/// falls. Stops after `rounds` rounds or a round without improvement.
+/// falls. Stops after `rounds` rounds or a round that raised J by less than min_gain * J.
 PlanResult RefineBestResponse(const Scenario& s, const PlanResult& start, int rounds,
-                              const GaOptions& ga, std::vector<int> order = {});
+                              const GaOptions& ga, std::vector<int> order = {},
+                              double min_gain = 1e-4);
 
 /// The `auto` priority order: nearest to the base first (ties by index). Each vehicle then plans
 /// knowing every vehicle between it and the base, so a relay chain is built from the base outwards

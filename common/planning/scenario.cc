@@ -5,6 +5,7 @@
 
 #include <Eigen/Cholesky>
 
+#include "common/models/rssi.h"
 #include "common/models/unicycle.h"
 
 namespace meshsense::planning {
@@ -72,9 +73,13 @@ std::string Validate(const Scenario& s) {
   if (!Finite(s.rssi_sigma_db) || s.rssi_sigma_db <= 0) return "RSSI sigma must be positive";
   if (!Finite(s.bearing_sigma_rad) || s.bearing_sigma_rad <= 0)
     return "bearing sigma must be positive";
+  if (!Finite(s.bearing_sensor_sigma_m) || s.bearing_sensor_sigma_m < 0)
+    return "bearing sensor position sigma must be non-negative";
   if (!AllFinite(s.rssi_q_diag) || (s.rssi_q_diag.array() < 0).any())
     return "Q must be finite and non-negative";
   if (!AllFinite(s.bearing_q)) return "bearing Q is not finite";
+  if (!Finite(s.listen_radius_m) || s.listen_radius_m < 0)
+    return "listening radius must be non-negative";
   if (!Finite(s.measurements_per_step) || s.measurements_per_step < 0)
     return "measurements per step must be non-negative";
   if (s.link.kind == models::LinkModel::Kind::kErfc &&
@@ -144,6 +149,29 @@ Vec4 PredictMean(const Scenario& s, const TargetPrior& target, int t) {
   m[0] += m[2] * s.dt_s * t;
   m[1] += m[3] * s.dt_s * t;
   return m;
+}
+
+double MeasurementVariance(const Scenario& s, const TargetPrior& target, const Vec4& mean,
+                           const Vec3& sensor) {
+  if (target.sensor == Sensor::kRssi) return s.rssi_sigma_db * s.rssi_sigma_db;
+  double r = s.bearing_sigma_rad * s.bearing_sigma_rad;
+  if (s.bearing_sensor_sigma_m > 0) {
+    const double dx = mean[0] - sensor[0], dy = mean[1] - sensor[1];
+    r += s.bearing_sensor_sigma_m * s.bearing_sensor_sigma_m / std::max(dx * dx + dy * dy, 1e-6);
+  }
+  return r;
+}
+
+Vec4 ScaledRow(const Scenario& s, const TargetPrior& target, const Vec4& mean, const Vec3& p) {
+  const double scale = std::sqrt(s.measurements_per_step / MeasurementVariance(s, target, mean, p));
+  if (target.sensor == Sensor::kRssi) {
+    if (s.listen_radius_m > 0) {
+      const double dx = mean[0] - p[0], dy = mean[1] - p[1], dz = p[2];
+      if (dx * dx + dy * dy + dz * dz > s.listen_radius_m * s.listen_radius_m) return Vec4::Zero();
+    }
+    return models::RssiJacobian(mean, p).transpose() * scale;
+  }
+  return models::BearingJacobian(mean, Eigen::Vector2d(p[0], p[1])).transpose() * scale;
 }
 
 Plan StraightPlan(const Scenario& s) {

@@ -62,11 +62,18 @@ struct Scenario {
   /// RSSI random-walk process noise per step (diagonal of Q).
   Vec4 rssi_q_diag = Vec4(1e-2, 1e-2, 5e-10, 5e-9);
   double bearing_sigma_rad = models::kBearingSigmaRad;
+  /// The sensor's own position error [m] seen in the bearing: the bearing variance becomes
+  /// sigma^2 + (bearing_sensor_sigma_m / r)^2 at 2-D range r. 0 (MODELS.md) keeps the pure angular
+  /// model, whose information grows as 1/r^2 without bound when a sample falls right over a target.
+  double bearing_sensor_sigma_m = 0.0;
   /// Constant-velocity process noise per step (1 m, 0.1 m/s, thesis 2.2.2.2).
   Mat4 bearing_q = models::CvProcessNoise();
   /// Measurements each vehicle takes of each target per step, all at s_t (information weight;
   /// 1 in the thesis's chapter-3 utility, 5 for the 5 Hz beacons at a 1 s step).
   double measurements_per_step = 1.0;
+  /// RSSI listening radius [m] (3-D range): no measurement, hence no information, beyond it
+  /// (MODELS.md: 800 m for the receivers). 0: unlimited, as in chapter 3's utility.
+  double listen_radius_m = 0.0;
   std::vector<VehicleState> vehicles;  ///< priority order
   std::vector<TargetPrior> targets;
 };
@@ -85,6 +92,14 @@ VehicleState Advance(const VehicleState& v, const double* u, int steps, double d
 
 /// The mean mu_t of a target t steps ahead (stationary emitters stay at mu_0).
 Vec4 PredictMean(const Scenario& s, const TargetPrior& target, int t);
+
+/// Variance of one measurement of `target` from `sensor` with the target at `mean`: RSSI
+/// sigma_db^2; bearing sigma^2 + (bearing_sensor_sigma_m / r)^2.
+double MeasurementVariance(const Scenario& s, const TargetPrior& target, const Vec4& mean,
+                           const Vec3& sensor);
+/// The Jacobian row H at the mean scaled by sqrt(measurements_per_step / R): its outer product is
+/// one step's information H^T R^-1 H from one vehicle.
+Vec4 ScaledRow(const Scenario& s, const TargetPrior& target, const Vec4& mean, const Vec3& sensor);
 
 /// A plan of `steps` zeros (straight flight) for every vehicle.
 Plan StraightPlan(const Scenario& s);

@@ -28,14 +28,6 @@ int HopsFromVia(const models::RouteSolver::Result& r, int n) {
   return hops;
 }
 
-Vec4 Row(const Scenario& s, const TargetPrior& target, const Vec4& mean, const Vec3& p) {
-  const double m = std::sqrt(s.measurements_per_step);
-  if (target.sensor == Sensor::kRssi)
-    return models::RssiJacobian(mean, p).transpose() * (m / s.rssi_sigma_db);
-  return models::BearingJacobian(mean, Eigen::Vector2d(p[0], p[1])).transpose() *
-         (m / s.bearing_sigma_rad);
-}
-
 // P <- F P F^T + Q for the constant-velocity F = [I dt I; 0 I].
 inline void PredictCv(double dt, const Mat4& q, Mat4* pp) {
   Mat4& p = *pp;
@@ -99,7 +91,7 @@ void UtilityEvaluator::ComputeRows(int k, const Vec3* pos, Vec4* rows) const {
   (void)k;
   for (int j = 0; j < targets_; ++j)
     for (int t = 0; t < steps_; ++t)
-      rows[j * kMaxSteps + t] = Row(s_, targets[j], means_[j * kMaxSteps + t], pos[t]);
+      rows[j * kMaxSteps + t] = ScaledRow(s_, targets[j], means_[j * kMaxSteps + t], pos[t]);
 }
 
 void UtilityEvaluator::ComputeFixedLinks() {
@@ -444,8 +436,6 @@ double ReferenceUtility(const Scenario& s, const Plan& plan, std::vector<double>
     const bool cv = target.sensor == Sensor::kBearing;
     const Mat4 phi = cv ? models::CvTransition(s.dt_s) : eye;
     const Mat4 q = cv ? s.bearing_q : Mat4(s.rssi_q_diag.asDiagonal());
-    const double r =
-        cv ? s.bearing_sigma_rad * s.bearing_sigma_rad : s.rssi_sigma_db * s.rssi_sigma_db;
     Mat4 m = target.cov.llt().solve(eye);  // M_0 = P_0^-1
     double jt = 0.0;
     for (int t = 0; t < T; ++t) {
@@ -460,6 +450,9 @@ double ReferenceUtility(const Scenario& s, const Plan& plan, std::vector<double>
           h = models::BearingJacobian(mu, Eigen::Vector2d(pos[n][t][0], pos[n][t][1]));
         else
           h = models::RssiJacobian(mu, pos[n][t]);
+        const double r = MeasurementVariance(s, target, mu, pos[n][t]);
+        if (!cv && s.listen_radius_m > 0 && models::Range(mu, pos[n][t]) > s.listen_radius_m)
+          continue;  // out of earshot
         m_plus += beta[t][n] * s.measurements_per_step * h.transpose() * h / r;
       }
       jt += 0.5 * (logdet(m_plus) - logdet(m_minus));

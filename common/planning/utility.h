@@ -64,6 +64,8 @@ class UtilityEvaluator {
 
   /// Position of slot k at the end of step t+1 (t = 0..steps-1) under the current plan.
   const Vec3& position(int k, int t) const { return pos_[k * kMaxSteps + t]; }
+  /// Position at the end of step t+1 of the last candidate passed to EvaluateCandidate.
+  const Vec3& candidate_position(int t) const { return cand_pos_[t]; }
 
  private:
   void ComputeRows(int k, const Vec3* pos, Vec4* rows) const;  // rows[j * kMaxSteps + t]

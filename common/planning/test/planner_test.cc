@@ -83,7 +83,8 @@ TEST(Planner, HierarchicalIsDeterministic) {
   const PlanResult a = PlanHierarchical(s, {0, 1}, ga);
   const PlanResult b = PlanHierarchical(s, {0, 1}, ga);
   EXPECT_EQ(a.plan, b.plan);
-  EXPECT_EQ(a.evaluations, 1000);
+  EXPECT_LE(a.evaluations, 1000);  // a budget, not a quota (the polish stops when converged)
+  EXPECT_GT(a.evaluations, 500);
 }
 
 TEST(Planner, AutoOrderIsNearestToTheBaseFirst) {

@@ -1,0 +1,239 @@
+// Chapter 3.3.2 experiments (issue 4): `hierarchy` (hierarchical vs centralised planning,
+// bearings-only, Fig. 3.7) and `ordering` (the relay chain of Fig. 3.8-3.11).
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "common/planning/experiments.h"
+#include "common/planning/planner.h"
+#include "common/planning/rng.h"
+#include "common/planning/utility.h"
+#include "lab.h"
+
+namespace meshsense::lab {
+
+namespace {
+
+using namespace planning;
+
+struct RatioFlags {
+  std::string comm = "direct";
+  std::string order = "given";
+  int budget = 5000;  // GA evaluations per vehicle and pass
+  int block = 0;      // steps per gene (0: the command's default)
+  int steps = 0;      // horizon (0: the command's default)
+  int threads = 1;
+  int reference_rounds = 3;
+  int reference_joint = 10000;
+  double sensor_sigma_m = 5.0;  // hierarchy: bearing sensor position error
+};
+
+// Runs f(run) for run = 0..runs-1 on `threads` threads; results land by index, so the output
+// does not depend on the thread count.
+template <typename R, typename F>
+std::vector<R> ForRuns(int runs, int threads, const std::string& name, F f) {
+  std::vector<R> out(runs);
+  std::atomic<int> next{0}, done{0};
+  std::mutex mu;
+  auto worker = [&] {
+    for (int r; (r = next++) < runs;) {
+      out[r] = f(r);
+      const int d = ++done;
+      if (d % 10 == 0 || d == runs) {
+        std::lock_guard<std::mutex> lock(mu);
+        Progress(name, std::to_string(d) + "/" + std::to_string(runs) + " runs");
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < std::max(1, threads); ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  return out;
+}
+
+CentralOptions ReferenceOptions(const GaOptions& ga, const RatioFlags& f, uint64_t seed) {
+  CentralOptions co;
+  co.ga = ga;
+  co.ga.seed = seed;
+  co.max_rounds = f.reference_rounds;
+  co.refine_starts = 2;
+  co.joint_evaluations = f.reference_joint;
+  co.polish_rounds = 2;
+  return co;
+}
+
+nlohmann::json RatioJson(const RatioStats& st) {
+  nlohmann::json out;
+  out["runs"] = st.runs;
+  out["ratio_min"] = st.min;
+  out["ratio_p10"] = st.p10;
+  out["ratio_median"] = st.median;
+  out["ratio_mean"] = st.mean;
+  out["frac_ge_0_85"] = st.frac_ge_0_85;
+  out["frac_ge_0_95"] = st.frac_ge_0_95;
+  out["frac_lt_0_5"] = st.frac_lt_0_5;
+  return out;
+}
+
+struct RunOut {
+  double ratio = 0;
+  double planner = 0;
+  double reference = 0;
+  double seconds = 0;
+  int reference_evaluations = 0;
+  double mean_hops_far = 0;
+};
+
+const char* kReferenceDoc =
+    "best of: the hierarchical plans in the given, reverse and auto orders; best-response "
+    "(block-coordinate) ascent to a fixed point from the best two; a joint GA over all vehicles "
+    "seeded with those; a final best-response polish";
+
+nlohmann::json RunHierarchy(const CommonFlags& flags, const RatioFlags& f) {
+  Comm comm;
+  if (!ParseComm(f.comm, &comm)) throw std::invalid_argument("--comm: perfect, direct or multihop");
+  const int steps = f.steps > 0 ? f.steps : 60;
+  const int block = f.block > 0 ? f.block : 1;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto runs = ForRuns<RunOut>(flags.runs, f.threads, "hierarchy", [&](int run) {
+    const auto start = std::chrono::steady_clock::now();
+    Scenario s = HierarchyScenario(Rng::Derive(flags.seed, run), comm, steps);
+    s.bearing_sensor_sigma_m = f.sensor_sigma_m;
+    GaOptions ga;
+    ga.max_evaluations = f.budget;
+    ga.block = block;
+    ga.seed = Rng::Derive(flags.seed, run, 1);
+    const PlanResult h = PlanHierarchical(s, {0, 1, 2}, ga);
+    const PlanResult rev = PlanHierarchical(s, {2, 1, 0}, ga);
+    PlannerOptions ao;
+    ao.ga = ga;
+    ao.ordering = Ordering::kAuto;
+    const PlanResult au = PlanEpoch(s, ao);
+    const PlanResult c = PlanCentralised(s, {h.plan, rev.plan, au.plan},
+                                         ReferenceOptions(ga, f, Rng::Derive(flags.seed, run, 2)));
+    RunOut o;
+    o.planner = h.utility;
+    o.reference = c.utility;
+    o.ratio = c.utility > 0 ? h.utility / c.utility : 1.0;
+    o.reference_evaluations = c.evaluations;
+    o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return o;
+  });
+  std::vector<double> ratios, ju, jc;
+  for (const auto& r : runs) {
+    ratios.push_back(r.ratio);
+    ju.push_back(r.planner);
+    jc.push_back(r.reference);
+  }
+  nlohmann::json out = RatioJson(SummariseRatios(ratios));
+  out["comm"] = CommName(comm);
+  out["ratios"] = ratios;
+  out["steps"] = steps;
+  out["block_steps"] = block;
+  out["bearing_sensor_sigma_m"] = f.sensor_sigma_m;
+  out["budget_per_vehicle"] = f.budget;
+  out["median_utility_hierarchical"] = Quantile(ju, 0.5);
+  out["median_utility_centralised"] = Quantile(jc, 0.5);
+  out["reference"] = kReferenceDoc;
+  out["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+nlohmann::json RunOrdering(const CommonFlags& flags, const RatioFlags& f) {
+  Ordering which;
+  if (!ParseOrdering(f.order, &which))
+    throw std::invalid_argument("--order: given, reverse or auto");
+  const int steps = f.steps > 0 ? f.steps : 10;
+  const int block = f.block > 0 ? f.block : 1;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto runs = ForRuns<RunOut>(flags.runs, f.threads, "ordering", [&](int run) {
+    const Scenario s = RelayChainScenario(Rng::Derive(flags.seed, run), steps);
+    GaOptions ga;
+    ga.max_evaluations = f.budget;
+    ga.block = block;
+    ga.seed = Rng::Derive(flags.seed, run, 1);
+    // All three planners run in every invocation so that the reference (seeded with all three)
+    // is the same whatever --order says.
+    const PlanResult given = PlanHierarchical(s, OrderFor(s, Ordering::kGiven), ga);
+    const PlanResult rev = PlanHierarchical(s, OrderFor(s, Ordering::kReverse), ga);
+    PlannerOptions ao;
+    ao.ga = ga;
+    ao.ordering = Ordering::kAuto;
+    const PlanResult au = PlanEpoch(s, ao);
+    const PlanResult c = PlanCentralised(s, {given.plan, rev.plan, au.plan},
+                                         ReferenceOptions(ga, f, Rng::Derive(flags.seed, run, 2)));
+    const PlanResult& mine = which == Ordering::kGiven     ? given
+                             : which == Ordering::kReverse ? rev
+                                                           : au;
+    RunOut o;
+    o.planner = mine.utility;
+    o.reference = c.utility;
+    o.ratio = c.utility > 0 ? mine.utility / c.utility : 1.0;
+    UtilityDetails d;
+    EvaluatePlan(s, mine.plan, &d);
+    double hops = 0;
+    for (int h : d.hops.back()) hops += std::max(h, 0);
+    o.mean_hops_far = hops / steps;
+    return o;
+  });
+  std::vector<double> ratios, ju, jc, hops;
+  for (const auto& r : runs) {
+    ratios.push_back(r.ratio);
+    ju.push_back(r.planner);
+    jc.push_back(r.reference);
+    hops.push_back(r.mean_hops_far);
+  }
+  nlohmann::json out = RatioJson(SummariseRatios(ratios));
+  out["order"] = OrderingName(which);
+  out["ratios"] = ratios;
+  out["comm"] = "multihop";
+  out["steps"] = steps;
+  out["budget_per_vehicle"] = f.budget;
+  out["median_utility_planner"] = Quantile(ju, 0.5);
+  out["median_utility_centralised"] = Quantile(jc, 0.5);
+  out["median_hops_farthest_vehicle"] = Quantile(hops, 0.5);
+  out["reference"] = kReferenceDoc;
+  out["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+void CommonRatioFlags(CLI::App* c, RatioFlags* f) {
+  c->add_option("--budget", f->budget, "GA evaluations per vehicle and pass")
+      ->check(CLI::Range(10, 10000000));
+  c->add_option("--block", f->block, "steps per GA gene (turn rate held)");
+  c->add_option("--steps", f->steps, "horizon steps of 1 s")->check(CLI::Range(1, kMaxSteps));
+  c->add_option("--threads", f->threads, "worker threads (results do not depend on it)")
+      ->check(CLI::Range(1, 64));
+  c->add_option("--reference-rounds", f->reference_rounds,
+                "best-response rounds of the centralised reference");
+  c->add_option("--reference-joint", f->reference_joint,
+                "joint GA evaluations of the centralised reference");
+}
+
+}  // namespace
+
+void RegisterPlanningHierarchyCommands(CLI::App& app) {
+  static RatioFlags hf;
+  CLI::App* h = AddCommand(app, "hierarchy",
+                           "ch. 3.3.2: hierarchical / centralised utility, 3 aircraft, 3 "
+                           "bearings-only targets, 60 s",
+                           100, [](const CommonFlags& f) { return RunHierarchy(f, hf); });
+  h->add_option("--comm", hf.comm, "perfect, direct or multihop");
+  h->add_option("--sensor-sigma", hf.sensor_sigma_m,
+                "sensor position error in the bearing variance [m] (0: pure angular model)");
+  CommonRatioFlags(h, &hf);
+
+  static RatioFlags of;
+  CLI::App* o = AddCommand(app, "ordering",
+                           "Fig. 3.8-3.11: relay chain of 4 aircraft to a far emitter, "
+                           "hierarchical / centralised by priority order",
+                           100, [](const CommonFlags& f) { return RunOrdering(f, of); });
+  o->add_option("--order", of.order, "given, reverse or auto");
+  CommonRatioFlags(o, &of);
+}
+
+}  // namespace meshsense::lab

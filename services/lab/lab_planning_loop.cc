@@ -1,0 +1,210 @@
+// Chapter 6 closed-loop experiments (issue 4): `planning-gain` (6.1.1, one aircraft planned vs an
+// irregular waypoint pattern) and `comm-aware` (6.3, planning with and without the link model).
+// Both fly the receding-horizon loop of common/planning/closed_loop.h with the estimation core's
+// UKF at the base and packet loss drawn from the link model.
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <mutex>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "common/planning/experiments.h"
+#include "common/planning/loop_experiments.h"
+#include "common/planning/rng.h"
+#include "lab.h"
+
+namespace meshsense::lab {
+
+namespace {
+
+using namespace planning;
+
+struct LoopFlags {
+  std::string scenario = "two-uav-far";
+  int budget = 5000;
+  std::string order = "auto";
+  double duration_s = 0;  // 0: the experiment's default
+  int threads = 1;
+  double shadow_db = -1;  // < 0: the experiment's default
+  double shadow_distance_m = -1;
+};
+
+double Mean(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+}
+
+template <typename F>
+std::vector<ClosedLoopResult> Parallel(int jobs, int threads, const std::string& name, F f) {
+  std::vector<ClosedLoopResult> out(jobs);
+  std::atomic<int> next{0}, done{0};
+  std::mutex mu;
+  auto worker = [&] {
+    for (int i; (i = next++) < jobs;) {
+      out[i] = f(i);
+      const int d = ++done;
+      std::lock_guard<std::mutex> lock(mu);
+      Progress(name, std::to_string(d) + "/" + std::to_string(jobs) + " flights");
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < std::max(1, threads); ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  return out;
+}
+
+void Configure(ClosedLoopConfig* c, const LoopFlags& f) {
+  c->planner.ga.max_evaluations = f.budget;
+  Ordering o;
+  if (!ParseOrdering(f.order, &o)) throw std::invalid_argument("--order: given, reverse or auto");
+  c->planner.ordering = o;
+  if (f.duration_s > 0) c->duration_s = f.duration_s;
+  if (f.shadow_db >= 0) c->shadow_sigma_db = f.shadow_db;
+  if (f.shadow_distance_m > 0) c->shadow_distance_m = f.shadow_distance_m;
+}
+
+nlohmann::json RunPlanningGain(const CommonFlags& flags, const LoopFlags& f) {
+  // Job 2r: run r planned; 2r+1: the same run (truth, start, noise seed) unplanned.
+  auto res = Parallel(2 * flags.runs, f.threads, "planning-gain", [&](int i) {
+    ClosedLoopConfig c = PlanningGainConfig(Rng::Derive(flags.seed, i / 2), i % 2 == 0);
+    Configure(&c, f);
+    return RunClosedLoop(c);
+  });
+  const double horizon = std::min(180.0, f.duration_s > 0 ? f.duration_s : 180.0);
+  std::vector<double> rms_p, rms_u, fin_p, fin_u, mi_p, mi_u;
+  for (int r = 0; r < flags.runs; ++r) {
+    const auto& p = res[2 * r];
+    const auto& u = res[2 * r + 1];
+    if (p.t_s.empty() || u.t_s.empty()) throw std::runtime_error("a flight did not run");
+    rms_p.push_back(p.RmsUntil(horizon));
+    rms_u.push_back(u.RmsUntil(horizon));
+    fin_p.push_back(p.ErrorAt(horizon));
+    fin_u.push_back(u.ErrorAt(horizon));
+    mi_p.push_back(p.delivered_mi);
+    mi_u.push_back(u.delivered_mi);
+  }
+  nlohmann::json out;
+  out["runs"] = flags.runs;
+  out["rms_planned_m"] = Mean(rms_p);
+  out["rms_unplanned_m"] = Mean(rms_u);
+  out["final_planned_m"] = Mean(fin_p);
+  out["final_unplanned_m"] = Mean(fin_u);
+  out["rms_ratio"] = Mean(rms_p) / Mean(rms_u);
+  out["median_rms_planned_m"] = Quantile(rms_p, 0.5);
+  out["median_rms_unplanned_m"] = Quantile(rms_u, 0.5);
+  out["mi_planned"] = Mean(mi_p);
+  out["mi_unplanned"] = Mean(mi_u);
+  out["window_s"] = horizon;
+  out["shadow_db"] = f.shadow_db >= 0 ? f.shadow_db : 4.0;
+  out["budget_per_epoch"] = f.budget;
+  return out;
+}
+
+nlohmann::json SideJson(const std::vector<ClosedLoopResult>& res, bool chain) {
+  std::vector<double> fin, rms, mi, all_mi, ratio, hops_far, hops_max;
+  for (const auto& r : res) {
+    fin.push_back(Mean(r.final_error_m));
+    rms.push_back(Mean(r.rms_error_m));
+    mi.push_back(r.delivered_mi);
+    all_mi.push_back(r.all_mi);
+    ratio.push_back(r.delivery_ratio());
+    // Route length of the vehicle with the longest route, median over the second half.
+    std::vector<double> hm;
+    for (size_t i = r.t_s.size() / 2; i < r.t_s.size(); ++i) {
+      int m = 0;
+      for (const auto& h : r.hops) m = std::max(m, h[i]);
+      hm.push_back(m);
+    }
+    hops_max.push_back(Quantile(hm, 0.5));
+  }
+  nlohmann::json j;
+  j["final_error_m"] = Mean(fin);
+  j["rms_error_m"] = Mean(rms);
+  j["delivered_mi"] = Mean(mi);
+  j["all_measurements_mi"] = Mean(all_mi);
+  j["mi_fraction_delivered"] = Mean(all_mi) > 0 ? Mean(mi) / Mean(all_mi) : 0.0;
+  j["delivery_ratio"] = Mean(ratio);
+  j["median_final_error_m"] = Quantile(fin, 0.5);
+  j["max_route_hops"] = Quantile(hops_max, 0.5);
+  if (chain) {
+    std::vector<double> per_vehicle;
+    for (size_t n = 0; n < res.front().produced_by_vehicle.size(); ++n) {
+      std::vector<double> d;
+      for (const auto& r : res)
+        if (r.produced_by_vehicle[n] > 0)
+          d.push_back(static_cast<double>(r.delivered_by_vehicle[n]) / r.produced_by_vehicle[n]);
+      per_vehicle.push_back(Mean(d));
+    }
+    j["delivery_ratio_by_vehicle"] = per_vehicle;
+  }
+  return j;
+}
+
+nlohmann::json RunCommAware(const CommonFlags& flags, const LoopFlags& f) {
+  const auto& names = CommAwareScenarios();
+  if (std::find(names.begin(), names.end(), f.scenario) == names.end())
+    throw std::invalid_argument(
+        "--scenario: two-uav-far, two-uav-three-targets, "
+        "three-uav-two-targets or four-uav-chain");
+  // Job 2r: run r comm-aware; 2r+1: the same run planned for sensing only.
+  auto res = Parallel(2 * flags.runs, f.threads, "comm-aware", [&](int i) {
+    ClosedLoopConfig c = CommAwareConfig(f.scenario, Rng::Derive(flags.seed, i / 2), i % 2 == 0);
+    Configure(&c, f);
+    return RunClosedLoop(c);
+  });
+  std::vector<ClosedLoopResult> aware, sensing;
+  for (int r = 0; r < flags.runs; ++r) {
+    if (res[2 * r].t_s.empty() || res[2 * r + 1].t_s.empty())
+      throw std::runtime_error("a flight did not run");
+    aware.push_back(res[2 * r]);
+    sensing.push_back(res[2 * r + 1]);
+  }
+  const bool chain = f.scenario == "four-uav-chain";
+  nlohmann::json out;
+  out["scenario"] = f.scenario;
+  out["runs"] = flags.runs;
+  out["comm_aware"] = SideJson(aware, chain);
+  out["sensing_only"] = SideJson(sensing, chain);
+  out["duration_s"] = aware.front().t_s.back();
+  out["order"] = f.order;
+  out["budget_per_vehicle"] = f.budget;
+  if (chain) out["relay_chain_hops"] = out["comm_aware"]["max_route_hops"];
+  return out;
+}
+
+void LoopOptions(CLI::App* c, LoopFlags* f) {
+  c->add_option("--budget", f->budget, "GA evaluations per vehicle and epoch")
+      ->check(CLI::Range(10, 10000000));
+  c->add_option("--order", f->order, "priority order: given, reverse or auto");
+  c->add_option("--duration", f->duration_s, "flight length [s] (0: the experiment's)");
+  c->add_option("--threads", f->threads, "worker threads (results do not depend on it)")
+      ->check(CLI::Range(1, 64));
+  c->add_option("--shadow-db", f->shadow_db,
+                "correlated log-normal shadowing std [dB] (0: MODELS.md's white Gaussian channel)");
+  c->add_option("--shadow-distance", f->shadow_distance_m, "shadowing decorrelation distance [m]");
+}
+
+}  // namespace
+
+void RegisterPlanningLoopCommands(CLI::App& app) {
+  static LoopFlags gf;
+  CLI::App* g = AddCommand(app, "planning-gain",
+                           "ch. 6.1.1: one aircraft near the base, planned vs an irregular "
+                           "waypoint pattern, RMS error over the first 3 minutes",
+                           20, [](const CommonFlags& f) { return RunPlanningGain(f, gf); });
+  LoopOptions(g, &gf);
+
+  static LoopFlags cf;
+  CLI::App* c = AddCommand(app, "comm-aware",
+                           "ch. 6.3: multi-aircraft localisation planned with and without the "
+                           "link model (multi-hop network)",
+                           5, [](const CommonFlags& f) { return RunCommAware(f, cf); });
+  c->add_option("--scenario", cf.scenario,
+                "two-uav-far, two-uav-three-targets, three-uav-two-targets, four-uav-chain");
+  LoopOptions(c, &cf);
+}
+
+}  // namespace meshsense::lab
