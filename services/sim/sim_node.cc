@@ -104,11 +104,17 @@ std::string Abs(const std::string& p) {
 
 }  // namespace
 
-SimNode::SimNode(Service& s, const SimFlags& flags)
-    : s_(s),
-      clock_writer_(s.participant()),
-      truth_writer_(s.participant(), dds::EndpointOptions{kSimTruthTopic, "VehicleState", ""}) {
+SimNode::SimNode(Service& s, const SimFlags& flags) : s_(s), clock_writer_(s.participant()) {
   const Config& c = s.section();
+  if (c.Get<bool>("publish_truth", true)) {
+    try {
+      truth_writer_ = std::make_unique<dds::Writer<msg::VehicleState>>(
+          s.participant(), dds::EndpointOptions{kSimTruthTopic, "VehicleState", ""});
+    } catch (const std::exception& e) {
+      // DDS Security may grant the simulator SimClock only: the truth log still has it all.
+      spdlog::warn("not publishing {}: {}", kSimTruthTopic, e.what());
+    }
+  }
   std::string scenario_path = c.Get<std::string>("scenario", "");
   speed_ = c.GetInRange<double>("speed", 1.0, 0.01, 1000.0);
   run_dir_ = c.Get<std::string>("run_dir", "");
@@ -396,6 +402,7 @@ void SimNode::PublishClock(bool running) {
 }
 
 void SimNode::PublishTruth(size_t i) {
+  if (!truth_writer_) return;
   const auto& ap = world_->autopilot(i);
   msg::VehicleState v;
   v.vehicle_id(endpoints_[i]->spec->id);
@@ -410,7 +417,7 @@ void SimNode::PublishTruth(size_t i) {
   v.roll_rad(ap.bank_rad());
   v.mode(ToFlightMode(ap.state()));
   v.plan_epoch(0);
-  truth_writer_.Write(v);
+  truth_writer_->Write(v);
 }
 
 void SimNode::AfterStep() {

@@ -66,7 +66,7 @@ class SimNode final : public Node {
   protocol::LocalFrame frame_;
   std::vector<std::unique_ptr<Endpoint>> endpoints_;
   dds::Writer<msg::SimClock> clock_writer_;
-  dds::Writer<msg::VehicleState> truth_writer_;
+  std::unique_ptr<dds::Writer<msg::VehicleState>> truth_writer_;  // null: not published
   FILE* truth_ = nullptr;
 
   int64_t anchor_steady_ns_ = 0, anchor_sim_ns_ = 0;
