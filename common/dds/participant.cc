@@ -25,6 +25,8 @@ DdsOptions DdsOptions::FromConfig(const Config& c) {
   o.profiles_file = c.Get<std::string>("profiles_file", "");
   o.participant_profile = c.Get<std::string>("participant_profile", o.participant_profile);
   o.shm = c.Get<bool>("shm", true);
+  o.udp = c.Get<bool>("udp", true);
+  if (!o.udp && !o.shm) c.Fail("udp", "cannot be false while shm is false too: no transport left");
   o.interfaces = c.GetList<std::string>("interfaces", {});
   o.peers = c.GetList<std::string>("peers", {});
   o.discovery_server = c.Get<std::string>("discovery_server", "");
@@ -127,7 +129,22 @@ fdds::DomainParticipantQos MakeParticipantQos(const DdsOptions& o) {
                              "' is not in the QoS profiles file");
   qos.name(o.name);
   const bool custom_net = !o.interfaces.empty() || !o.peers.empty() || !o.shm;
-  if (custom_net) {
+  if (!o.udp) {
+    // Shared memory only: discovery and data stay on this host.
+    auto& t = qos.transport();
+    t.use_builtin_transports = false;
+    t.user_transports.clear();
+    auto shm = std::make_shared<rtps::SharedMemTransportDescriptor>();
+    // Room for bursts (defaults: 512 kB, 512 messages): a reader descheduled for a few
+    // milliseconds must not make a fast writer drop samples.
+    shm->segment_size(4 * 1024 * 1024);
+    shm->port_queue_capacity(8192);
+    t.user_transports.push_back(shm);
+    auto& b = qos.wire_protocol().builtin;
+    b.metatrafficUnicastLocatorList.clear();
+    b.metatrafficMulticastLocatorList.clear();
+    b.initialPeersList.clear();
+  } else if (custom_net) {
     // Rebuild transports: SHM (optional) + UDPv4 bound to the named interfaces only.
     std::vector<std::string> ifaces =
         o.interfaces.empty() ? std::vector<std::string>{"127.0.0.1"} : o.interfaces;

@@ -35,6 +35,10 @@ struct DdsOptions {
   std::string name = "meshsense";
   /// Shared memory between participants of one host (off in emulated missions across nodes).
   bool shm = true;
+  /// UDP transport (discovery and data). false: shared memory only, for participants that talk
+  /// only to participants of this host that also run without UDP (Fast DDS 2.9 sends user data
+  /// over UDP loopback whenever both transports are on, which costs a system call per sample).
+  bool udp = true;
   /// Replace the profile's UDP interfaces (whitelist and metatraffic locators); empty: keep.
   std::vector<std::string> interfaces;
   /// Initial unicast discovery peers, "a.b.c.d" or "a.b.c.d:port"; empty: keep the profile's.

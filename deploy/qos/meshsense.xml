@@ -96,6 +96,16 @@
         <durability><kind>VOLATILE</kind></durability>
       </qos>
     </data_reader>
+    <!-- The fusion centre's reader of every aircraft's live stream: a deep queue, so that a
+         scheduling hiccup on the ground station does not turn into lost live samples and a
+         backfill round trip (still best effort: completeness comes from backfill). -->
+    <data_reader profile_name="RssiMeasurement_fusion">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4096</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
     <!-- BearingMeasurement: ingest -> fusion; live stream -->
     <data_writer profile_name="BearingMeasurement">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
