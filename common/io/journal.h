@@ -72,6 +72,8 @@ class Journal {
   const std::string& path() const { return options_.path; }
   /// Logical end of the journal [bytes] (written and queued).
   uint64_t end() const { return end_; }
+  /// Bytes appended but not yet written.
+  size_t queued_bytes() const { return queue_.size(); }
   uint64_t syncs() const { return syncs_.load(); }
   uint64_t io_errors() const { return io_errors_.load(); }
 

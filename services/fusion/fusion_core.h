@@ -81,8 +81,13 @@ class FusionCore {
            int64_t steady_ns);
   /// A chunk of a backfill answer for `vehicle` arrived (after its samples were added).
   void OnBatchChunk(uint32_t vehicle, uint32_t request_id, bool last, int64_t steady_ns);
-  /// Writes what was journalled since the last call (one write(2)); call before publishing.
+  /// Writes what was journalled since the last call (one write(2)). The journal may lag the
+  /// in-memory state by what is queued: after a crash that tail is simply asked for again.
   void Flush();
+  /// Flush() once at least `bytes` are queued.
+  void FlushIfAbove(size_t bytes) {
+    if (journal_->queued_bytes() >= bytes) Flush();
+  }
 
   /// UKF estimates of emitters updated since their last publication, at most one per emitter
   /// per `min_interval_ns` (steady time).

@@ -42,6 +42,7 @@ struct NodeOptions {
   double batch_period_s = 5.0;
   double batch_settle_s = 0.5;
   double backfill_period_s = 0.25;
+  double journal_flush_s = 0.01;
   size_t max_take = 4096;
 };
 
@@ -92,6 +93,7 @@ NodeOptions ReadOptions(Service& s) {
   n.batch_period_s = c.GetInRange<double>("batch_period_s", 5.0, 0.05, 3600.0);
   n.batch_settle_s = c.GetInRange<double>("batch_settle_s", 0.5, 0.0, 600.0);
   n.backfill_period_s = c.GetInRange<double>("backfill_period_s", 0.25, 0.01, 60.0);
+  n.journal_flush_s = c.GetInRange<double>("journal_flush_interval_s", 0.01, 0.001, 10.0);
   return n;
 }
 
@@ -105,7 +107,9 @@ class FusionNode final : public Node {
       spdlog::info("fusion: resumed from {}: {} measurements of {} emitters in {:.3f} s",
                    options_.core.journal.path, core_->replayed(), core_->emitters(),
                    (SteadyNowNs() - t0) * 1e-9);
-    rssi_reader_ = std::make_unique<dds::Reader<msg::RssiMeasurement>>(s.participant());
+    dds::EndpointOptions live;
+    live.profile = "RssiMeasurement_fusion";  // a deep queue (deploy/qos/meshsense.xml)
+    rssi_reader_ = std::make_unique<dds::Reader<msg::RssiMeasurement>>(s.participant(), live);
     batch_reader_ = std::make_unique<dds::Reader<msg::MeasurementBatch>>(s.participant());
     estimate_writer_ = std::make_unique<dds::Writer<msg::TargetEstimate>>(s.participant());
     request_writer_ = std::make_unique<dds::Writer<msg::BackfillRequest>>(s.participant());
@@ -124,8 +128,12 @@ class FusionNode final : public Node {
     s.loop().Watch(rssi_reader_->data_condition(), [this] { OnLive(); });
     s.loop().Watch(batch_reader_->data_condition(), [this] { OnBackfill(); });
     s.loop().OnNotify(results_ready_, [this] { OnBatchResults(); });
-    s.loop().Every(wall_, std::max(0.002, std::min(0.05, options_.estimate_min_interval_s / 2)),
-                   [this] { PublishEstimates(); });
+    // Trailing edge of the per-emitter rate limit (with no limit, estimates go out as input is
+    // drained and nothing is ever held back).
+    if (min_interval_ns_ > 0)
+      s.loop().Every(wall_, std::max(0.005, std::min(0.05, options_.estimate_min_interval_s / 2)),
+                     [this] { PublishEstimates(); });
+    s.loop().Every(wall_, options_.journal_flush_s, [this] { core_->Flush(); });
     s.loop().Every(wall_, options_.backfill_period_s, [this] { Requests(); });
     s.loop().Every(wall_, options_.batch_period_s, [this] { Batch(/*periodic=*/true); });
     s.loop().Every(wall_, 0.1, [this] { Batch(/*periodic=*/false); });
@@ -148,7 +156,7 @@ class FusionNode final : public Node {
           core_->Add(m.vehicle_id(), m.sample(), Source::kLive, now, steady);
         },
         options_.max_take);
-    core_->Flush();
+    core_->FlushIfAbove(kFlushBytes);
     PublishEstimates();
   }
 
@@ -161,7 +169,7 @@ class FusionNode final : public Node {
           core_->OnBatchChunk(b.vehicle_id(), b.request_id(), b.last(), steady);
         },
         options_.max_take / 24 + 1);
-    core_->Flush();
+    core_->FlushIfAbove(kFlushBytes);
     PublishEstimates();
   }
 
@@ -241,6 +249,8 @@ class FusionNode final : public Node {
     h.Set("journal_syncs", core_->journal().syncs());
     h.Set("journal_io_errors", core_->journal().io_errors());
   }
+
+  static constexpr size_t kFlushBytes = 32 * 1024;
 
   Service& s_;
   NodeOptions options_;

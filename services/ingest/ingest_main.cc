@@ -1,9 +1,11 @@
 // meshsense-ingest: one per aircraft. RF receiver serial line -> journal -> RssiMeasurement, and
 // BackfillRequest -> MeasurementBatch from the journal (ARCHITECTURE.md, "Nothing lost").
 //
-// Threads: a reader thread owns the serial port (open, raw mode, reopen with backoff) and hands
-// each read's bytes with their arrival time to the loop through a Notifier; everything else
-// (parsing, pose, journal, publishing, backfill) runs on the loop thread in IngestCore.
+// Threads: a reader thread owns the serial port (open, raw mode, reopen with backoff) and runs
+// each read's bytes through IngestCore itself (parse, stamp, pose, journal, then publish): one
+// thread hop less per line than handing bytes to the loop, which matters for latency on a small
+// computer. The loop thread feeds the core VehicleState and BackfillRequest and sends backfill
+// chunks; a mutex serialises the two threads' use of the core.
 
 #include <algorithm>
 #include <condition_variable>
@@ -80,16 +82,18 @@ class IngestNode final : public Node {
     device_opens_ = &s.health().Counter("device_opens");
     s.health().Counter("device_lost");
     s.health().Counter("device_open_failed");
-    queue_bytes_ = &s.health().Counter("queue_bytes");
 
-    s.loop().OnNotify(notifier_, [this] { Drain(); });
-    s.loop().OnData(*vehicle_reader_,
-                    [this](const msg::VehicleState& v, const auto&) { core_->OnVehicleState(v); });
+    s.loop().OnData(*vehicle_reader_, [this](const msg::VehicleState& v, const auto&) {
+      std::lock_guard<std::mutex> lock(core_mutex_);
+      core_->OnVehicleState(v);
+    });
     s.loop().OnData(*backfill_reader_, [this](const msg::BackfillRequest& r, const auto&) {
+      std::lock_guard<std::mutex> lock(core_mutex_);
       core_->OnBackfillRequest(r);
     });
     s.loop().Every(wall_, backfill_tick_s_, [this] { Backfill(); });
     s.loop().Every(wall_, 1.0, [this] {
+      std::lock_guard<std::mutex> lock(core_mutex_);
       s_.health().Set("journal_syncs", core_->journal().syncs());
       s_.health().Set("journal_io_errors", core_->journal().io_errors());
     });
@@ -105,17 +109,11 @@ class IngestNode final : public Node {
 
   void Shutdown() override {
     StopReader();
-    Drain();
+    std::lock_guard<std::mutex> lock(core_mutex_);
     core_->Sync();
   }
 
  private:
-  struct Event {
-    int64_t stamp_ns;
-    uint32_t offset, size;
-    bool lost;
-  };
-
   bool TryOpen() {
     std::string error;
     if (port_.Open(device_, baud_, &error)) {
@@ -145,24 +143,27 @@ class IngestNode final : public Node {
       }
       const ssize_t n = port_.Read(buf, sizeof(buf), 100);
       if (n == 0) continue;
-      const int64_t stamp = n > 0 ? s_.clock().NowNs() : 0;
-      {
-        std::unique_lock<std::mutex> lock(mutex_);
-        // Back-pressure: while the loop is far behind, stop reading (the port buffers).
-        cv_.wait(lock, [this] { return stop_.load() || bytes_.size() < kMaxQueueBytes; });
-        if (n > 0) {
-          events_.push_back(
-              {stamp, static_cast<uint32_t>(bytes_.size()), static_cast<uint32_t>(n), false});
-          bytes_.insert(bytes_.end(), buf, buf + n);
-        } else {
-          events_.push_back({0, 0, 0, true});
-        }
-      }
       if (n < 0) {
+        {
+          std::lock_guard<std::mutex> lock(core_mutex_);
+          core_->OnDeviceLost();
+        }
         s_.health().Reject("device_lost", "receiver device " + device_ + " went away; reopening");
         s_.health().SetState(msg::STATE_DEGRADED, "receiver device lost");
+        continue;
       }
-      notifier_.Notify();
+      const int64_t stamp = s_.clock().NowNs();
+      backlog_.store(static_cast<size_t>(n) == sizeof(buf));  // more is waiting in the port
+      {
+        std::lock_guard<std::mutex> lock(core_mutex_);
+        core_->OnBytes(buf, static_cast<size_t>(n), stamp, &out_);  // journalled on return
+      }
+      for (const auto& m : out_) {
+        if (rssi_writer_->Write(m))
+          published_->fetch_add(1, std::memory_order_relaxed);
+        else
+          publish_failed_->fetch_add(1, std::memory_order_relaxed);
+      }
     }
   }
 
@@ -175,43 +176,17 @@ class IngestNode final : public Node {
     if (reader_.joinable()) reader_.join();
   }
 
-  void Drain() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      std::swap(bytes_, work_bytes_);
-      std::swap(events_, work_events_);
-    }
-    cv_.notify_all();
-    queue_bytes_->store(work_bytes_.size());
-    for (const Event& e : work_events_) {
-      if (e.lost) {
-        core_->OnDeviceLost();
-        continue;
-      }
-      core_->OnBytes(work_bytes_.data() + e.offset, e.size, e.stamp_ns, &out_);
-      for (const auto& m : out_) {
-        if (rssi_writer_->Write(m))
-          published_->fetch_add(1, std::memory_order_relaxed);
-        else
-          publish_failed_->fetch_add(1, std::memory_order_relaxed);
-      }
-    }
-    work_bytes_.clear();
-    work_events_.clear();
-  }
-
   void Backfill() {
-    // Live data first: while lines wait, backfill waits too.
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (!bytes_.empty()) return;
-    }
-    while (core_->NextBackfillChunk(SteadyNowNs(), s_.clock().NowNs(), &batch_)) {
+    // Live data first: while the port has a backlog, backfill waits.
+    if (backlog_.load()) return;
+    while (true) {
+      {
+        std::lock_guard<std::mutex> lock(core_mutex_);
+        if (!core_->NextBackfillChunk(SteadyNowNs(), s_.clock().NowNs(), &batch_)) return;
+      }
       if (!batch_writer_->Write(batch_)) publish_failed_->fetch_add(1, std::memory_order_relaxed);
     }
   }
-
-  static constexpr size_t kMaxQueueBytes = 1 << 20;
 
   Service& s_;
   IngestOptions options_;
@@ -227,21 +202,17 @@ class IngestNode final : public Node {
   std::atomic<uint64_t>* published_ = nullptr;
   std::atomic<uint64_t>* publish_failed_ = nullptr;
   std::atomic<uint64_t>* device_opens_ = nullptr;
-  std::atomic<uint64_t>* queue_bytes_ = nullptr;
+
+  std::mutex core_mutex_;  // the reader thread and the loop thread share core_
 
   io::SerialPort port_;  // reader thread only (after construction)
   std::thread reader_;
   std::atomic<bool> stop_{false};
-  std::mutex mutex_;
+  std::atomic<bool> backlog_{false};
+  std::mutex mutex_;  // for cv_ (the reader's back-off wait)
   std::condition_variable cv_;
-  std::vector<char> bytes_;    // guarded by mutex_
-  std::vector<Event> events_;  // guarded by mutex_
-  dds::Notifier notifier_;
-
-  std::vector<char> work_bytes_;  // loop thread
-  std::vector<Event> work_events_;
-  std::vector<msg::RssiMeasurement> out_;
-  msg::MeasurementBatch batch_;
+  std::vector<msg::RssiMeasurement> out_;  // reader thread
+  msg::MeasurementBatch batch_;            // loop thread
 };
 
 }  // namespace

@@ -9,7 +9,12 @@
 namespace meshsense::ping {
 
 struct PipelineOptions {
-  double rate_hz = 0;  ///< lines per second written to the pseudo-terminal (0: as fast as possible)
+  /// Lines per second of the latency phase (0: as fast as possible). The throughput phase always
+  /// writes as fast as the pseudo-terminal takes lines.
+  double rate_hz = 2000;
+  int emitters = 4;      ///< emitters the lines cycle through
+  std::string keep_dir;  ///< keep configs, journals and logs here (empty: a temporary directory)
+  bool udp = false;      ///< DDS over UDP too (dds.udp); by default shared memory only
 };
 
 void AddPipelineFlags(CLI::App& app, PipelineOptions& o);

@@ -253,7 +253,7 @@ TEST(ingest_crash, SigkillMidWriteJournalRecoversAndNothingAcknowledgedIsLost) {
   uint64_t n = 0;
   for (int i = 0; i < 50; ++i) {
     const Counters c = health.Fresh("ingest");
-    if (At(c, "last_seq") == n && At(c, "queue_bytes") == 0) break;
+    if (At(c, "last_seq") == n) break;
     n = At(c, "last_seq");
   }
   EXPECT_LE(n, written);
