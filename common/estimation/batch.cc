@@ -10,8 +10,8 @@
 #include <ceres/problem.h>
 #include <ceres/solver.h>
 #include <Eigen/Cholesky>
-#include <Eigen/LU>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 
 namespace meshsense::estimation {
 
@@ -79,37 +79,163 @@ RssiBatchCost::RssiBatchCost(const double* sx, const double* sy, const double* s
     : sx_(sx), sy_(sy), sz_(sz), z_(z), w_(w), n_(n), loss_(loss), c_(scale) {
   set_num_residuals(n);
   mutable_parameter_block_sizes()->push_back(4);
+  r2_.resize(n);
+  l_.resize(n);
+  inv_r2_.resize(n);
+  e_.resize(n);
+}
+
+void RssiBatchCost::Prepare(double ex, double ey) const {
+  if (cached_ && ex == last_xy_[0] && ey == last_xy_[1]) return;
+  using Arr = Eigen::Map<const Eigen::ArrayXd>;
+  const Arr sx(sx_, n_), sy(sy_, n_), sz(sz_, n_);
+  r2_ = ((ex - sx).square() + (ey - sy).square() + sz.square()).max(kMinR2);
+  l_ = r2_.log();
+  inv_r2_ = r2_.inverse();
+  last_xy_[0] = ex;
+  last_xy_[1] = ey;
+  cached_ = true;
+}
+
+void RssiBatchCost::NormalEquations(const double* x, Eigen::Matrix4d* h, Eigen::Vector4d* g,
+                                    double* ee) const {
+  Prepare(x[0], x[1]);
+  constexpr double c = 5.0 * kInvLn10;
+  const double ka = -2.0 * c * x[3];
+  // Upper triangle of sum gi gi^T, sum e gi and sum e^2 with gi = [k dx, k dy, fw, -c l fw],
+  // k = ka fw / r^2, in scalar accumulators (one pass, no Jacobian in memory).
+  double h00 = 0, h01 = 0, h02 = 0, h03 = 0, h11 = 0, h12 = 0, h13 = 0, h22 = 0, h23 = 0, h33 = 0;
+  double g0 = 0, g1 = 0, g2 = 0, g3 = 0, e2 = 0;
+  const bool robust = loss_ != RobustLoss::kNone;
+  for (int i = 0; i < n_; ++i) {
+    double e = (x[2] - c * x[3] * l_[i] - z_[i]) * w_[i];
+    double fw = w_[i];
+    if (robust) {
+      double er = 0, f = 1;
+      Robustify(loss_, c_, e, &er, &f);
+      e = er;
+      fw *= f;
+    }
+    const double k = ka * fw * inv_r2_[i];
+    const double a0 = k * (x[0] - sx_[i]), a1 = k * (x[1] - sy_[i]), a2 = fw;
+    const double a3 = -c * l_[i] * fw;
+    h00 += a0 * a0;
+    h01 += a0 * a1;
+    h02 += a0 * a2;
+    h03 += a0 * a3;
+    h11 += a1 * a1;
+    h12 += a1 * a2;
+    h13 += a1 * a3;
+    h22 += a2 * a2;
+    h23 += a2 * a3;
+    h33 += a3 * a3;
+    g0 += e * a0;
+    g1 += e * a1;
+    g2 += e * a2;
+    g3 += e * a3;
+    e2 += e * e;
+  }
+  *h << h00, h01, h02, h03, h01, h11, h12, h13, h02, h12, h22, h23, h03, h13, h23, h33;
+  if (g) *g = Eigen::Vector4d(g0, g1, g2, g3);
+  if (ee) *ee = e2;
+}
+
+Eigen::Matrix4d RssiBatchCost::Information(const double* x) const {
+  Eigen::Matrix4d h;
+  NormalEquations(x, &h, nullptr, nullptr);
+  return h;
+}
+
+double RssiBatchCost::SquaredNorm(const double* x) const {
+  Prepare(x[0], x[1]);
+  constexpr double c = 5.0 * kInvLn10;
+  using Arr = Eigen::Map<const Eigen::ArrayXd>;
+  const Arr z(z_, n_), w(w_, n_);
+  e_ = (x[2] - (c * x[3]) * l_ - z) * w;
+  if (loss_ == RobustLoss::kNone) return e_.square().sum();
+  double s = 0;
+  for (int i = 0; i < n_; ++i) {
+    double er = 0, f = 1;
+    Robustify(loss_, c_, e_[i], &er, &f);
+    s += er * er;
+  }
+  return s;
 }
 
 bool RssiBatchCost::Evaluate(double const* const* parameters, double* residuals,
                              double** jacobians) const {
+  using Arr = Eigen::Map<const Eigen::ArrayXd>;
   const double* x = parameters[0];
   const double ex = x[0], ey = x[1], kappa = x[2], alpha = x[3];
+  const Arr sx(sx_, n_), sy(sy_, n_), sz(sz_, n_), z(z_, n_), w(w_, n_);
+  // Vectorised: r^2, ln(r^2), and e = (kappa - 10 alpha log10(r) - z) w, 10 log10 r = c ln r^2.
+  constexpr double c = 5.0 * kInvLn10;
+  Prepare(ex, ey);
+  Eigen::Map<Eigen::ArrayXd> res(residuals, n_);
+  res = (kappa - (c * alpha) * l_ - z) * w;
   double* jac = (jacobians && jacobians[0]) ? jacobians[0] : nullptr;
-  const double ka = -10.0 * kInvLn10 * alpha;
-  for (int i = 0; i < n_; ++i) {
-    const double dx = ex - sx_[i], dy = ey - sy_[i];
-    const double r2 = std::max(kMinR2, dx * dx + dy * dy + sz_[i] * sz_[i]);
-    const double l10 = 0.5 * kInvLn10 * std::log(r2);
-    const double w = w_[i];
-    const double e = (kappa - 10.0 * alpha * l10 - z_[i]) * w;
-    double f = 1.0;
-    if (loss_ == RobustLoss::kNone) {
-      residuals[i] = e;
-    } else {
-      Robustify(loss_, c_, e, &residuals[i], &f);
-    }
-    if (jac) {
-      const double fw = f * w;
-      const double k = ka / r2 * fw;
-      double* row = jac + 4 * i;
-      row[0] = k * dx;
-      row[1] = k * dy;
-      row[2] = fw;
-      row[3] = -10.0 * l10 * fw;
+  if (loss_ != RobustLoss::kNone) {
+    // e_ holds the factor d sqrt(rho(e^2)) / de that multiplies the plain Jacobian.
+    for (int i = 0; i < n_; ++i) {
+      double er = 0, f = 1;
+      Robustify(loss_, c_, res[i], &er, &f);
+      res[i] = er;
+      e_[i] = f;
     }
   }
+  if (!jac) return true;
+  // d e / d(x, y) = -2 c alpha (x - xs) / r^2 * w, d e / d kappa = w, d e / d alpha = -c ln r^2 w.
+  const double ka = -2.0 * c * alpha;
+  for (int i = 0; i < n_; ++i) {
+    const double fw = loss_ == RobustLoss::kNone ? w_[i] : w_[i] * e_[i];
+    const double k = ka * fw * inv_r2_[i];
+    double* row = jac + 4 * i;
+    row[0] = k * (ex - sx_[i]);
+    row[1] = k * (ey - sy_[i]);
+    row[2] = fw;
+    row[3] = -c * l_[i] * fw;
+  }
   return true;
+}
+
+RssiCompressedCost::RssiCompressedCost(const double* sx, const double* sy, const double* sz,
+                                       const double* z, const double* w, int n, RobustLoss loss,
+                                       double scale)
+    : full_(sx, sy, sz, z, w, n, loss, scale) {
+  set_num_residuals(5);
+  mutable_parameter_block_sizes()->push_back(4);
+}
+
+bool RssiCompressedCost::Evaluate(double const* const* parameters, double* residuals,
+                                  double** jacobians) const {
+  double* jac = (jacobians && jacobians[0]) ? jacobians[0] : nullptr;
+  Eigen::Map<Eigen::Matrix<double, 5, 1>> r(residuals);
+  if (!jac) {
+    // Cost only: any vector with the right norm.
+    const double ee = full_.SquaredNorm(parameters[0]);
+    r.setZero();
+    r[0] = std::sqrt(ee);
+    return std::isfinite(ee);
+  }
+  Eigen::Matrix4d h;
+  Eigen::Vector4d g;
+  double ee = 0;
+  full_.NormalEquations(parameters[0], &h, &g, &ee);
+  // R with R^T R = H from the eigen-decomposition (H = V L V^T, R = L^1/2 V^T): exists when H is
+  // singular too; there q = R^-T g is taken as 0 along null directions (g has no component there).
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(h);
+  if (es.info() != Eigen::Success) return false;
+  const Eigen::Vector4d lam = es.eigenvalues().cwiseMax(0.0);
+  const double tiny = 1e-300 + 1e-15 * lam.maxCoeff();
+  const Eigen::Vector4d vg = es.eigenvectors().transpose() * g;
+  Eigen::Vector4d q;
+  for (int i = 0; i < 4; ++i) q[i] = lam[i] > tiny ? vg[i] / std::sqrt(lam[i]) : 0.0;
+  r.head<4>() = q;
+  r[4] = std::sqrt(std::max(0.0, ee - q.squaredNorm()));
+  Eigen::Map<Eigen::Matrix<double, 5, 4, Eigen::RowMajor>> jm(jac);
+  jm.topRows<4>() = lam.cwiseSqrt().asDiagonal() * es.eigenvectors().transpose();
+  jm.row(4).setZero();
+  return r.allFinite() && jm.allFinite();
 }
 
 size_t BatchSmoother::KeyHash::operator()(const Key& k) const {
@@ -137,6 +263,7 @@ BatchSmoother::AddResult BatchSmoother::Add(const RssiMeasurement& m) {
     if (std::make_pair(b.vehicle, b.seq) > std::make_pair(m.vehicle, m.seq)) sorted_ = false;
   }
   meas_.push_back(m);
+  arrays_valid_ = false;
   return AddResult::kAdded;
 }
 
@@ -165,9 +292,13 @@ void BatchSmoother::Clear() {
   meas_.clear();
   keys_.clear();
   sorted_ = true;
+  arrays_valid_ = false;
+  searched_n_ = 0;
 }
 
 void BatchSmoother::PrepareArrays() {
+  if (arrays_valid_) return;
+  arrays_valid_ = true;
   if (!sorted_) {
     std::sort(meas_.begin(), meas_.end(), [](const RssiMeasurement& a, const RssiMeasurement& b) {
       return a.vehicle != b.vehicle ? a.vehicle < b.vehicle : a.seq < b.seq;
@@ -192,53 +323,157 @@ void BatchSmoother::PrepareArrays() {
 }
 
 Mat4 BatchSmoother::InformationMatrix(const Vec4& x) const {
-  // Gauss-Newton information J^T J at x (robust weights included) plus the prior's.
-  Mat4 info = Mat4::Zero();
+  // Gauss-Newton information J^T J of the measurements at x (robust weights included).
+  if (sx_.empty()) return Mat4::Zero();
   RssiBatchCost cost(sx_.data(), sy_.data(), sz_.data(), z_.data(), w_.data(),
                      static_cast<int>(sx_.size()), options_.loss, options_.loss_scale);
-  std::vector<double> r(sx_.size()), j(4 * sx_.size());
-  const double* params[1] = {x.data()};
-  double* jacs[1] = {j.data()};
-  if (!sx_.empty()) cost.Evaluate(params, r.data(), jacs);
-  for (size_t i = 0; i < sx_.size(); ++i) {
-    const Eigen::Map<const Eigen::RowVector4d> row(&j[4 * i]);
-    info.noalias() += row.transpose() * row;
-  }
-  if (options_.use_prior) info += prior_cov_.inverse();
-  return info;
+  return cost.Information(x.data());
 }
 
-bool BatchSmoother::ComputeCovariance(void* problem_ptr, double* x, Mat4* cov, bool* fallback) {
-  auto* problem = static_cast<ceres::Problem*>(problem_ptr);
-  ceres::Covariance::Options copt;
-  copt.algorithm_type = ceres::DENSE_SVD;
-  copt.null_space_rank = 0;
-  copt.min_reciprocal_condition_number = 1e-14;
-  copt.num_threads = 1;
-  ceres::Covariance covariance(copt);
-  std::vector<std::pair<const double*, const double*>> blocks = {{x, x}};
-  if (covariance.Compute(blocks, problem)) {
+bool BatchSmoother::ComputeCovariance(const Vec4& x, const Mat4& data_info,
+                                      const Mat4& prior_sqrt_info, Mat4* cov,
+                                      bool* fallback) const {
+  // The covariance depends on the measurements only through J^T J, so ceres::Covariance is run on
+  // an information-equivalent problem: one 4-residual block R (x - x*) with R^T R = J^T J (from
+  // the eigen-decomposition, which exists even when J^T J is singular), plus the prior block.
+  // That gives the same result as on the full problem without Ceres rebuilding and factorising
+  // the n x 4 Jacobian (tested in batch_test.cc).
+  Mat4 total = data_info;
+  if (options_.use_prior) total += prior_sqrt_info.transpose() * prior_sqrt_info;
+  Eigen::SelfAdjointEigenSolver<Mat4> total_es(0.5 * (total + total.transpose()));
+  if (total_es.info() != Eigen::Success || !total_es.eigenvalues().allFinite()) return false;
+  const Vec4 ev = total_es.eigenvalues();
+  const double max_ev = ev.cwiseAbs().maxCoeff();
+  // Ceres's own test (DENSE_SVD, null_space_rank 0) fails when min / max eigenvalue < 1e-14. Test
+  // first, so that Ceres does not log an error for a case that is handled here.
+  constexpr double kMinReciprocalCondition = 1e-14;
+  if (max_ev > 0 && ev.minCoeff() > kMinReciprocalCondition * max_ev) {
+    Eigen::SelfAdjointEigenSolver<Mat4> es(0.5 * (data_info + data_info.transpose()));
+    const Mat4 r =
+        es.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() * es.eigenvectors().transpose();
+    Vec4 xs = x;
+    ceres::Problem::Options popt;
+    popt.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+    ceres::Problem problem(popt);
+    problem.AddResidualBlock(new ceres::NormalPrior(r, x), nullptr, xs.data());
+    if (options_.use_prior) {
+      problem.AddResidualBlock(new ceres::NormalPrior(prior_sqrt_info, prior_mean_), nullptr,
+                               xs.data());
+    }
+    ceres::Covariance::Options copt;
+    copt.algorithm_type = ceres::DENSE_SVD;
+    copt.null_space_rank = 0;
+    copt.min_reciprocal_condition_number = kMinReciprocalCondition;
+    copt.num_threads = 1;
+    ceres::Covariance covariance(copt);
+    const std::vector<std::pair<const double*, const double*>> blocks = {{xs.data(), xs.data()}};
     Mat4 c;
-    if (covariance.GetCovarianceBlock(x, x, c.data()) && SymmetrizeAndCheck<4>(&c)) {
+    if (covariance.Compute(blocks, &problem) &&
+        covariance.GetCovarianceBlock(xs.data(), xs.data(), c.data()) &&
+        SymmetrizeAndCheck<4>(&c)) {
       *cov = c;
       *fallback = false;
       return true;
     }
   }
-  // Fallback: eigen-decomposition of the information matrix, eigenvalues floored relative to the
-  // largest, so unobservable directions get a large (not infinite, not zero) variance.
-  const Mat4 info = InformationMatrix(Eigen::Map<const Vec4>(x));
-  Eigen::SelfAdjointEigenSolver<Mat4> es(0.5 * (info + info.transpose()));
-  if (es.info() != Eigen::Success) return false;
-  const Vec4 ev = es.eigenvalues();
-  const double floor = std::max(1e-300, ev.cwiseAbs().maxCoeff() * 1e-14);
-  const Vec4 inv = ev.cwiseMax(floor).cwiseInverse();
-  Mat4 c = es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+  // Fallback: eigenvalues floored relative to the largest, so unobservable directions get a
+  // large (not infinite, not zero) variance.
+  if (!(max_ev > 0)) return false;
+  const Vec4 inv = ev.cwiseMax(max_ev * kMinReciprocalCondition).cwiseInverse();
+  Mat4 c = total_es.eigenvectors() * inv.asDiagonal() * total_es.eigenvectors().transpose();
   if (!SymmetrizeAndCheck<4>(&c)) return false;
   *cov = c;
   *fallback = true;
   return true;
 }
+
+std::vector<Vec4> BatchSmoother::GridStarts(int starts) const {
+  std::vector<Vec4> out;
+  const size_t n = sx_.size();
+  if (n == 0 || starts <= 0 || !(options_.search_spacing_m > 0)) return out;
+  const size_t stride = std::max<size_t>(1, n / std::max(1, options_.search_max_measurements));
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (size_t i = 0; i < n; ++i) c += Eigen::Vector2d(sx_[i], sy_[i]);
+  c /= static_cast<double>(n);
+  // Prior on (kappa, alpha) and on position, as information (the conditional form is not needed
+  // for a coarse search; the thesis P0 is diagonal).
+  Eigen::Matrix2d lr = Eigen::Matrix2d::Zero();
+  Eigen::Matrix2d lp = Eigen::Matrix2d::Zero();
+  if (options_.use_prior) {
+    const Mat4 info = prior_cov_.inverse();
+    lp = info.topLeftCorner<2, 2>();
+    lr = info.bottomRightCorner<2, 2>();
+  }
+  const Eigen::Vector2d mr = prior_mean_.tail<2>();
+  const Eigen::Vector2d mp = prior_mean_.head<2>();
+  const double scale = static_cast<double>(stride);
+  struct Cell {
+    Eigen::Vector2d p;
+    Eigen::Vector2d theta;
+    double cost;
+  };
+  std::vector<Cell> cells;
+  const double sp = options_.search_spacing_m, r0 = options_.search_radius_m;
+  const double dy = sp * std::sqrt(3.0) / 2.0;
+  const int rows = static_cast<int>(std::floor(r0 / dy));
+  const int cols = static_cast<int>(std::floor(r0 / sp)) + 1;
+  for (int i = -rows; i <= rows; ++i) {
+    for (int j = -cols; j <= cols; ++j) {
+      const Eigen::Vector2d off(j * sp + ((i & 1) ? 0.5 * sp : 0.0), i * dy);
+      if (off.norm() > r0) continue;
+      const Eigen::Vector2d p = c + off;
+      // h = kappa - 10 alpha l: linear in theta = (kappa, alpha) with row g = [1, -10 l].
+      Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
+      Eigen::Vector2d b = Eigen::Vector2d::Zero();
+      double zz = 0;
+      for (size_t k = 0; k < n; k += stride) {
+        const double dx = p[0] - sx_[k], dyy = p[1] - sy_[k];
+        const double r2 = std::max(kMinR2, dx * dx + dyy * dyy + sz_[k] * sz_[k]);
+        const double l = 0.5 * kInvLn10 * std::log(r2);
+        const double w2 = w_[k] * w_[k];
+        const Eigen::Vector2d g(1.0, -10.0 * l);
+        a.noalias() += w2 * g * g.transpose();
+        b += w2 * z_[k] * g;
+        zz += w2 * z_[k] * z_[k];
+      }
+      a *= scale;
+      b *= scale;
+      zz *= scale;
+      const Eigen::Matrix2d h = a + lr;
+      const double det = h(0, 0) * h(1, 1) - h(0, 1) * h(1, 0);
+      if (!(det > 0)) continue;
+      const Eigen::Vector2d rhs = b + lr * mr;
+      Eigen::Vector2d th(h(1, 1) * rhs[0] - h(0, 1) * rhs[1], h(0, 0) * rhs[1] - h(1, 0) * rhs[0]);
+      th /= det;
+      th[1] = std::clamp(th[1], options_.alpha_min, options_.alpha_max);
+      const Eigen::Vector2d dr = th - mr, dp = p - mp;
+      const double cost = zz - 2.0 * th.dot(b) + th.dot(a * th) + dr.dot(lr * dr) + dp.dot(lp * dp);
+      cells.push_back(Cell{p, th, cost});
+    }
+  }
+  std::sort(cells.begin(), cells.end(),
+            [](const Cell& x, const Cell& y) { return x.cost < y.cost; });
+  // The best cells, at least 4 grid spacings apart.
+  const double sep2 = 16.0 * sp * sp;
+  for (const Cell& cell : cells) {
+    bool far = true;
+    for (const Vec4& o : out) far = far && (o.head<2>() - cell.p).squaredNorm() > sep2;
+    if (!far) continue;
+    out.push_back(Vec4(cell.p[0], cell.p[1], cell.theta[0], cell.theta[1]));
+    if (static_cast<int>(out.size()) >= starts) break;
+  }
+  return out;
+}
+
+namespace {
+struct LmRun {
+  Vec4 x;
+  const RssiBatchCost* dense = nullptr;            // owned by problem
+  const RssiCompressedCost* compressed = nullptr;  // owned by problem
+  std::unique_ptr<ceres::Problem> problem;
+  ceres::Solver::Summary summary;
+};
+}  // namespace
 
 BatchSummary BatchSmoother::Solve() {
   BatchSummary out;
@@ -251,44 +486,12 @@ BatchSummary BatchSmoother::Solve() {
     return out;
   }
   PrepareArrays();
-
-  Vec4 x = has_guess_ ? guess_
-           : (last_.status == Status::kOk || last_.status == Status::kNoConvergence ||
-              last_.status == Status::kRankDeficient)
-               ? last_.mean
-               : prior_mean_;
-  has_guess_ = false;
-  x[3] = std::clamp(x[3], options_.alpha_min, options_.alpha_max);
-
-  ceres::Problem::Options popt;
-  popt.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-  popt.loss_function_ownership = ceres::TAKE_OWNERSHIP;
-  popt.enable_fast_removal = false;
-  ceres::Problem problem(popt);
   const int n = static_cast<int>(meas_.size());
-  if (options_.single_block) {
-    if (n > 0) {
-      problem.AddResidualBlock(new RssiBatchCost(sx_.data(), sy_.data(), sz_.data(), z_.data(),
-                                                 w_.data(), n, options_.loss, options_.loss_scale),
-                               nullptr, x.data());
-    }
-  } else {
-    for (int i = 0; i < n; ++i) {
-      ceres::LossFunction* loss = nullptr;
-      if (options_.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options_.loss_scale);
-      if (options_.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options_.loss_scale);
-      problem.AddResidualBlock(new RssiResidual(z_[i], Vec3(sx_[i], sy_[i], sz_[i]), 1.0 / w_[i]),
-                               loss, x.data());
-    }
-  }
-  if (options_.use_prior) {
-    // Square-root information: r = L^-1 (x - x0) with P0 = L L^T, so |r|^2 = d^T P0^-1 d.
-    Eigen::LLT<Mat4> llt(prior_cov_);
-    const Mat4 s = llt.matrixL().solve(Mat4::Identity());
-    problem.AddResidualBlock(new ceres::NormalPrior(s, prior_mean_), nullptr, x.data());
-  }
-  problem.SetParameterLowerBound(x.data(), 3, options_.alpha_min);
-  problem.SetParameterUpperBound(x.data(), 3, options_.alpha_max);
+
+  const bool have_last = last_.status == Status::kOk || last_.status == Status::kNoConvergence ||
+                         last_.status == Status::kRankDeficient;
+  Vec4 x0 = has_guess_ ? guess_ : have_last ? last_.mean : prior_mean_;
+  has_guess_ = false;
 
   ceres::Solver::Options sopt;
   sopt.minimizer_type = ceres::TRUST_REGION;
@@ -301,14 +504,83 @@ BatchSummary BatchSmoother::Solve() {
   sopt.parameter_tolerance = options_.parameter_tolerance;
   sopt.logging_type = ceres::SILENT;
   sopt.minimizer_progress_to_stdout = false;
-  ceres::Solver::Summary summary;
-  ceres::Solve(sopt, &problem, &summary);
 
+  Mat4 prior_sqrt_info = Mat4::Zero();
+  if (options_.use_prior) {
+    // Square-root information: r = L^-1 (x - x0) with P0 = L L^T, so |r|^2 = d^T P0^-1 d.
+    Eigen::LLT<Mat4> llt(prior_cov_);
+    prior_sqrt_info = llt.matrixL().solve(Mat4::Identity());
+  }
+
+  const auto run_from = [&](const Vec4& start) {
+    auto r = std::make_unique<LmRun>();
+    r->x = start;
+    r->x[3] = std::clamp(r->x[3], options_.alpha_min, options_.alpha_max);
+    ceres::Problem::Options popt;
+    popt.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+    popt.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+    popt.enable_fast_removal = false;
+    r->problem = std::make_unique<ceres::Problem>(popt);
+    ceres::Problem& problem = *r->problem;
+    double* x = r->x.data();
+    if (options_.shape == BatchShape::kCompressed && n > 0) {
+      auto* cost = new RssiCompressedCost(sx_.data(), sy_.data(), sz_.data(), z_.data(), w_.data(),
+                                          n, options_.loss, options_.loss_scale);
+      r->compressed = cost;
+      problem.AddResidualBlock(cost, nullptr, x);
+    } else if (options_.shape == BatchShape::kDenseBlock && n > 0) {
+      auto* cost = new RssiBatchCost(sx_.data(), sy_.data(), sz_.data(), z_.data(), w_.data(), n,
+                                     options_.loss, options_.loss_scale);
+      r->dense = cost;
+      problem.AddResidualBlock(cost, nullptr, x);
+    } else if (options_.shape == BatchShape::kPerMeasurement) {
+      for (int i = 0; i < n; ++i) {
+        ceres::LossFunction* loss = nullptr;
+        if (options_.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options_.loss_scale);
+        if (options_.loss == RobustLoss::kCauchy) {
+          loss = new ceres::CauchyLoss(options_.loss_scale);
+        }
+        problem.AddResidualBlock(new RssiResidual(z_[i], Vec3(sx_[i], sy_[i], sz_[i]), 1.0 / w_[i]),
+                                 loss, x);
+      }
+    }
+    if (options_.use_prior) {
+      problem.AddResidualBlock(new ceres::NormalPrior(prior_sqrt_info, prior_mean_), nullptr, x);
+    }
+    problem.SetParameterLowerBound(x, 3, options_.alpha_min);
+    problem.SetParameterUpperBound(x, 3, options_.alpha_max);
+    ceres::Solve(sopt, &problem, &r->summary);
+    return r;
+  };
+  const auto better = [](const std::unique_ptr<LmRun>& a, const std::unique_ptr<LmRun>& b) {
+    if (!b) return true;
+    const bool ua = a->summary.IsSolutionUsable() && a->x.allFinite();
+    const bool ub = b->summary.IsSolutionUsable() && b->x.allFinite();
+    if (ua != ub) return ua;
+    return a->summary.final_cost < b->summary.final_cost;
+  };
+
+  std::unique_ptr<LmRun> best = run_from(x0);
+  out.starts = 1;
+  out.initial_cost = best->summary.initial_cost;
+  const auto misfit = [&](const LmRun& r) { return n > 0 ? 2.0 * r.summary.final_cost / n : 0.0; };
+  const bool due = searched_n_ == 0 || static_cast<size_t>(n) >= 2 * searched_n_;
+  if (options_.global_search && n > 0 &&
+      (due || misfit(*best) > options_.misfit_threshold || !best->summary.IsSolutionUsable())) {
+    searched_n_ = static_cast<size_t>(n);
+    out.searched = true;
+    for (const Vec4& s : GridStarts(options_.search_starts)) {
+      std::unique_ptr<LmRun> r = run_from(s);
+      ++out.starts;
+      if (better(r, best)) best = std::move(r);
+    }
+  }
+
+  const ceres::Solver::Summary& summary = best->summary;
   out.iterations = static_cast<int>(summary.iterations.size());
-  out.initial_cost = summary.initial_cost;
   out.final_cost = summary.final_cost;
   out.message = summary.message;
-  if (!summary.IsSolutionUsable() || !x.allFinite()) {
+  if (!summary.IsSolutionUsable() || !best->x.allFinite()) {
     out.status = Status::kNumericalFailure;
     out.mean = last_.mean;
     out.covariance = last_.covariance;
@@ -316,13 +588,18 @@ BatchSummary BatchSmoother::Solve() {
     last_ = out;
     return out;
   }
-  out.mean = x;
+  out.mean = best->x;
   out.status =
       summary.termination_type == ceres::CONVERGENCE ? Status::kOk : Status::kNoConvergence;
   if (options_.compute_covariance) {
     Mat4 c;
     bool fallback = false;
-    if (ComputeCovariance(&problem, x.data(), &c, &fallback)) {
+    // The data information at the solution, reusing the solver's cost function (and its cached
+    // logarithms) when there is one.
+    const Mat4 data_info = best->compressed ? best->compressed->Information(best->x.data())
+                           : best->dense    ? best->dense->Information(best->x.data())
+                                            : InformationMatrix(best->x);
+    if (ComputeCovariance(best->x, data_info, prior_sqrt_info, &c, &fallback)) {
       out.covariance = c;
       out.covariance_valid = true;
       out.covariance_fallback = fallback;

@@ -22,6 +22,13 @@
 
 namespace meshsense::estimation {
 
+/// How the measurements are given to Ceres (batch_cost.h); the same problem and solution.
+enum class BatchShape {
+  kCompressed,      ///< one block, 5 residuals in square-root-information form (default)
+  kDenseBlock,      ///< one block of n residuals
+  kPerMeasurement,  ///< n blocks of one residual (ceres::HuberLoss/CauchyLoss for a robust loss)
+};
+
 struct BatchOptions {
   Mat4 p0 = RssiTuning::Thesis().p0;  ///< prior covariance (square-root-information residual)
   bool use_prior = true;
@@ -30,14 +37,24 @@ struct BatchOptions {
   double alpha_max = 8.0;
   RobustLoss loss = RobustLoss::kNone;
   double loss_scale = 2.0;  ///< robust loss scale [sigmas]
-  /// true: one residual block for all measurements (RssiBatchCost); false: one RssiResidual per
-  /// measurement (with ceres::HuberLoss/CauchyLoss for a robust loss). Same objective.
-  bool single_block = true;
+  BatchShape shape = BatchShape::kCompressed;
   int max_iterations = 50;
   double function_tolerance = 1e-8;
   double gradient_tolerance = 1e-10;
   double parameter_tolerance = 1e-8;
   bool compute_covariance = true;
+  /// Global search against wrong local minima (an RSSI fit far from the truth can sit on the wrong
+  /// side of a range ring): on a hexagonal grid of positions around the sensors, kappa and alpha
+  /// are solved in closed form (the model is linear in them) and Levenberg-Marquardt is also
+  /// started from the best separated grid minima; the lowest cost wins. It runs on the first
+  /// Solve(), when the measurement count has doubled since the last search, and when the fit is
+  /// poor (2 cost / n > misfit_threshold).
+  bool global_search = true;
+  double search_radius_m = 800.0;  ///< around the centroid of the sensor positions
+  double search_spacing_m = 50.0;
+  int search_starts = 3;
+  int search_max_measurements = 300;  ///< evenly spaced subsample for the grid
+  double misfit_threshold = 2.0;
 };
 
 struct BatchSummary {
@@ -51,6 +68,8 @@ struct BatchSummary {
   bool covariance_fallback = false;
   int measurements = 0;
   int iterations = 0;
+  bool searched = false;  ///< the global search ran in this Solve()
+  int starts = 1;         ///< Levenberg-Marquardt runs
   double initial_cost = 0;
   double final_cost = 0;
   std::string message;  ///< Ceres's termination message
@@ -96,13 +115,17 @@ class BatchSmoother {
     size_t operator()(const Key& k) const;
   };
   void PrepareArrays();
-  bool ComputeCovariance(void* problem, double* x, Mat4* cov, bool* fallback);
+  /// Best separated grid minima (profile cost over kappa, alpha), at most `starts`.
+  std::vector<Vec4> GridStarts(int starts) const;
+  bool ComputeCovariance(const Vec4& x, const Mat4& data_info, const Mat4& prior_sqrt_info,
+                         Mat4* cov, bool* fallback) const;
   Mat4 InformationMatrix(const Vec4& x) const;
 
   BatchOptions options_;
   std::vector<RssiMeasurement> meas_;
   std::unordered_set<Key, KeyHash> keys_;
   bool sorted_ = true;
+  bool arrays_valid_ = false;
   // Structure-of-arrays copy of the sorted measurements for the cost function.
   std::vector<double> sx_, sy_, sz_, z_, w_;
   Vec4 prior_mean_ = Vec4(0, 0, models::kKappaTruth, models::kAlphaTruth);
@@ -110,6 +133,7 @@ class BatchSmoother {
   bool has_prior_mean_ = false;
   Vec4 guess_ = Vec4::Zero();
   bool has_guess_ = false;
+  size_t searched_n_ = 0;
   BatchSummary last_;
   int64_t duplicates_ = 0;
   int64_t invalid_ = 0;

@@ -33,6 +33,12 @@ RssiTuning RssiTuning::Thesis() {
   return t;
 }
 
+RssiTuning RssiTuning::Default() {
+  RssiTuning t = Thesis();
+  t.q(0, 0) = t.q(1, 1) = 1e-4;
+  return t;
+}
+
 bool ValidRssiInput(double rssi_dbm, const Vec3& sensor) {
   if (!std::isfinite(rssi_dbm) || rssi_dbm < kMinRssiDbm || rssi_dbm > kMaxRssiDbm) return false;
   for (int i = 0; i < 3; ++i) {

@@ -43,6 +43,10 @@ struct RssiTuning {
 
   /// Q = diag(1e-2, 1e-2, 5e-10, 5e-9), P0 = diag(2e4, 2e4, 1e-7, 2e-4), R = 9.
   static RssiTuning Thesis();
+  /// meshsense's default: the thesis's P0, R and radio-parameter Q, but position process noise
+  /// 1e-4 m^2 per step instead of 1e-2 (the emitter is stationary; with 1e-2 per 5 Hz beacon the
+  /// filters end conservative, ANEES ~1.1; chosen on held-out seeds, see docs/estimation.md).
+  static RssiTuning Default();
 };
 
 /// One RSSI sample as it travels through the system. (vehicle, seq) identifies it uniquely.

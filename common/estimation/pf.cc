@@ -20,6 +20,9 @@ RssiParticleFilter::RssiParticleFilter(const RssiTuning& tuning, const PfOptions
   for (Eigen::ArrayXd* a : {&px_, &py_, &pk_, &pa_, &lw_}) a->setZero(n_);
   for (auto& s : scratch_) s.setZero(n_);
   lw_.setConstant(-std::log(static_cast<double>(n_)));
+  w_.setConstant(n_, 1.0 / n_);
+  tmp_.setZero(n_);
+  fscratch_.setZero(n_);
 }
 
 void RssiParticleFilter::ApplyBounds() {
@@ -48,7 +51,8 @@ Status RssiParticleFilter::InitializeDisc(const Vec3& sensor, const Eigen::Vecto
   }
   ApplyBounds();
   lw_.setConstant(-std::log(static_cast<double>(n_)));
-  ComputeMoments();
+  w_.setConstant(1.0 / n_);
+  Invalidate();
   MarkInitialized();
   return Record(Status::kOk);
 }
@@ -67,7 +71,8 @@ Status RssiParticleFilter::DoReset(const Vec4& mean, const Mat4& cov) {
   }
   ApplyBounds();
   lw_.setConstant(-std::log(static_cast<double>(n_)));
-  ComputeMoments();
+  w_.setConstant(1.0 / n_);
+  Invalidate();
   return Status::kOk;
 }
 
@@ -85,43 +90,46 @@ Status RssiParticleFilter::DoPredict(double dt_s) {
     for (int i = 0; i < n_; ++i) v[i] += sd[d] * rng_.Normal();
   }
   ApplyBounds();
-  ComputeMoments();
+  Invalidate();
   return Status::kOk;
 }
 
 Status RssiParticleFilter::DoUpdate(double rssi_dbm, const Vec3& sensor, double r_db2) {
   // log w += -(z - h)^2 / (2 R), h = kappa - 10 alpha log10(r), r^2 = dx^2 + dy^2 + z_s^2.
-  Eigen::ArrayXd& r2 = scratch_[0];
+  Eigen::ArrayXd& l = scratch_[0];
   Eigen::ArrayXd& lw = scratch_[1];
+  Eigen::ArrayXd& w = scratch_[2];
   const double min_r2 = models::kMinRangeM * models::kMinRangeM;
-  r2 = ((px_ - sensor[0]).square() + (py_ - sensor[1]).square() + sensor[2] * sensor[2])
-           .cwiseMax(min_r2);
-  // 10 log10(r) = 5 log10(r^2) = 5 ln(r^2) / ln 10.
-  r2 = r2.log();
-  lw = lw_ - (0.5 / r_db2) * (rssi_dbm - (pk_ - (5.0 * kInvLn10) * pa_ * r2)).square();
+  // The logarithm and the exponential below are evaluated in single precision (4 lanes instead of
+  // 2): relative error ~1e-7, i.e. ~1e-5 dB on h and 1e-7 on a weight, far below the 3 dB noise.
+  fscratch_ = ((px_ - sensor[0]).square() + (py_ - sensor[1]).square() + sensor[2] * sensor[2])
+                  .max(min_r2)
+                  .cast<float>();
+  l = fscratch_.log().cast<double>();
+  // 10 log10(r) = 5 ln(r^2) / ln 10.
+  lw = lw_ - (0.5 / r_db2) * (rssi_dbm - pk_ + (5.0 * kInvLn10) * pa_ * l).square();
   const double mx = lw.maxCoeff();
   if (!std::isfinite(mx)) return Status::kNumericalFailure;
-  Eigen::ArrayXd& w = scratch_[2];
-  w = (lw - mx).exp();
+  fscratch_ = (lw - mx).cast<float>();
+  w = fscratch_.exp().cast<double>();
   const double sum = w.sum();
   if (!(sum > 0) || !std::isfinite(sum)) return Status::kNumericalFailure;
   lw_ = lw - (mx + std::log(sum));
-  const double w2 = w.square().sum();
-  ess_ = sum * sum / w2;
+  w_ = w * (1.0 / sum);
+  ess_ = 1.0 / w_.square().sum();
   if (ess_ < options_.ess_fraction * n_) {
     Resample();
     Roughen();
     ApplyBounds();
     ess_ = n_;
   }
-  ComputeMoments();
+  Invalidate();
   return Status::kOk;
 }
 
 void RssiParticleFilter::Resample() {
   // Systematic resampling: one uniform offset, N evenly spaced pointers into the CDF.
-  Eigen::ArrayXd& w = scratch_[2];
-  w = lw_.exp();
+  const Eigen::ArrayXd& w = w_;
   const double total = w.sum();
   const double step = total / n_;
   double u = rng_.Uniform() * step;
@@ -140,6 +148,7 @@ void RssiParticleFilter::Resample() {
   pk_.swap(scratch_[3]);
   pa_.swap(scratch_[4]);
   lw_.setConstant(-std::log(static_cast<double>(n_)));
+  w_.setConstant(1.0 / n_);
   ++resamples_;
 }
 
@@ -154,21 +163,29 @@ void RssiParticleFilter::Roughen() {
   }
 }
 
-void RssiParticleFilter::ComputeMoments() {
-  Eigen::ArrayXd& w = scratch_[2];
-  w = lw_.exp();
-  const double s = w.sum();
-  w /= s;
-  Vec4 m((w * px_).sum(), (w * py_).sum(), (w * pk_).sum(), (w * pa_).sum());
-  const Eigen::ArrayXd* comp[4] = {&px_, &py_, &pk_, &pa_};
-  Mat4 c;
-  for (int a = 0; a < 4; ++a) {
-    for (int b = a; b < 4; ++b) {
-      c(a, b) = c(b, a) = (w * (*comp[a] - m[a]) * (*comp[b] - m[b])).sum();
-    }
+Vec4 RssiParticleFilter::mean() const {
+  if (!mean_valid_) {
+    mean_ = Vec4((w_ * px_).sum(), (w_ * py_).sum(), (w_ * pk_).sum(), (w_ * pa_).sum());
+    mean_valid_ = true;
   }
-  mean_ = m;
-  cov_ = c;
+  return mean_;
+}
+
+Mat4 RssiParticleFilter::covariance() const {
+  if (!cov_valid_) {
+    const Vec4 m = mean();
+    const Eigen::ArrayXd* comp[4] = {&px_, &py_, &pk_, &pa_};
+    Mat4 c;
+    for (int a = 0; a < 4; ++a) {
+      tmp_ = *comp[a] - m[a];
+      for (int b = a; b < 4; ++b) {
+        c(a, b) = c(b, a) = (w_ * tmp_ * (*comp[b] - m[b])).sum();
+      }
+    }
+    cov_ = c;
+    cov_valid_ = true;
+  }
+  return cov_;
 }
 
 }  // namespace meshsense::estimation

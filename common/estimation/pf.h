@@ -33,8 +33,9 @@ class RssiParticleFilter final : public RssiEstimator {
                               const PfOptions& options = {});
 
   const char* name() const override { return "pf"; }
-  Vec4 mean() const override { return mean_; }
-  Mat4 covariance() const override { return cov_; }
+  /// Weighted particle mean and covariance, computed on first use after a change.
+  Vec4 mean() const override;
+  Mat4 covariance() const override;
 
   /// Thesis initialisation: positions uniform in the disc of options.listen_radius_m around the
   /// sensor's (x, y); kappa and alpha drawn from N(radio_mean, radio_cov) within their bounds.
@@ -57,7 +58,7 @@ class RssiParticleFilter final : public RssiEstimator {
   void ApplyBounds();
   void Resample();
   void Roughen();
-  void ComputeMoments();
+  void Invalidate() { mean_valid_ = cov_valid_ = false; }
 
   PfOptions options_;
   int n_;
@@ -65,8 +66,12 @@ class RssiParticleFilter final : public RssiEstimator {
   // Particles, structure of arrays: x, y, kappa, alpha, log weight (normalised: logsumexp = 0).
   Eigen::ArrayXd px_, py_, pk_, pa_, lw_;
   Eigen::ArrayXd scratch_[5];
-  Vec4 mean_ = Vec4::Zero();
-  Mat4 cov_ = Mat4::Identity();
+  Eigen::ArrayXf fscratch_;
+  Eigen::ArrayXd w_;  ///< normalised weights exp(lw_), kept current by every change
+  mutable Eigen::ArrayXd tmp_;
+  mutable Vec4 mean_ = Vec4::Zero();
+  mutable Mat4 cov_ = Mat4::Identity();
+  mutable bool mean_valid_ = false, cov_valid_ = false;
   double ess_ = 0;
   int64_t resamples_ = 0;
 };

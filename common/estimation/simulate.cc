@@ -111,4 +111,30 @@ std::vector<RssiMeasurement> SimulateBeacons(const Trajectory& tr, const Vec4& e
   return out;
 }
 
+Vec4 BenchmarkEmitter() { return Vec4(120.0, -80.0, models::kKappaTruth, models::kAlphaTruth); }
+
+std::vector<RssiMeasurement> BenchmarkMeasurements(int n, uint64_t seed) {
+  std::vector<RssiMeasurement> out;
+  if (n <= 0) return out;
+  out.reserve(n);
+  Rng rng(seed);
+  const Vec4 e = BenchmarkEmitter();
+  for (uint32_t v = 0; static_cast<int>(out.size()) < n; ++v) {
+    WaypointOptions wo;
+    wo.center = e.head<2>();
+    wo.altitude_m = (v % 2) ? 120.0 : 100.0;
+    const double a = rng.Uniform(0, kTwoPi);
+    const models::Pose2 start{e[0] + 400 * std::cos(a), e[1] + 400 * std::sin(a),
+                              rng.Uniform(0, kTwoPi)};
+    const Trajectory t = WaypointPattern(wo, start, 300.0, 0.2, rng);
+    BeaconOptions bo;
+    bo.vehicle = v;
+    for (const auto& m : SimulateBeacons(t, e, bo, rng)) {
+      if (static_cast<int>(out.size()) >= n) break;
+      out.push_back(m);
+    }
+  }
+  return out;
+}
+
 }  // namespace meshsense::estimation

@@ -72,6 +72,13 @@ double SimulateRssi(const Vec4& emitter, const Vec3& sensor, double sigma_db, bo
 std::vector<RssiMeasurement> SimulateBeacons(const Trajectory& trajectory, const Vec4& emitter,
                                              const BeaconOptions& o, Rng& rng);
 
+/// A reproducible data set for benchmarks and solver comparisons: vehicles 0, 1, ... each fly
+/// WaypointPattern for 300 s (altitudes alternating 100 m / 120 m) around an emitter at
+/// (120, -80) with the thesis's radio truth, beacons at 5 Hz, sigma 2.9 dB, until n measurements.
+std::vector<RssiMeasurement> BenchmarkMeasurements(int n, uint64_t seed = 1);
+/// The emitter of BenchmarkMeasurements.
+Vec4 BenchmarkEmitter();
+
 /// Position of the trajectory at time t_s (linear interpolation, clamped to the ends).
 Vec3 PositionAt(const Trajectory& trajectory, double t_s);
 

@@ -43,12 +43,20 @@ struct UnscentedWeights {
   }
 };
 
+/// Innovation of an update: nu = z - zbar and its variance Pzz (for likelihoods and gating).
+struct Innovation {
+  double nu = 0;
+  double pzz = 0;
+};
+
 /// One unscented measurement update of (x, p) with measurement z, variance r and model h(x).
 /// With `angular`, sigma-point predictions are unwrapped around the centre's and the innovation is
-/// wrapped to (-pi, pi]. Leaves x and p unchanged unless it returns kOk.
+/// wrapped to (-pi, pi]. Leaves x and p unchanged unless it returns kOk; fills `innovation` if
+/// given (also on a covariance failure, when the innovation itself was finite).
 template <int N, typename H>
 Status UnscentedUpdate(const UnscentedWeights& w, const H& h, double z, double r, bool angular,
-                       Eigen::Matrix<double, N, 1>* x, Eigen::Matrix<double, N, N>* p) {
+                       Eigen::Matrix<double, N, 1>* x, Eigen::Matrix<double, N, N>* p,
+                       Innovation* innovation = nullptr) {
   using VecN = Eigen::Matrix<double, N, 1>;
   using MatN = Eigen::Matrix<double, N, N>;
   Eigen::LLT<MatN> llt(*p);
@@ -76,6 +84,7 @@ Status UnscentedUpdate(const UnscentedWeights& w, const H& h, double z, double r
   const VecN pxz = w.wi * (l * (zp - zm));
   const VecN k = pxz / pzz;
   const double nu = angular ? models::WrapAngle(z - zbar) : z - zbar;
+  if (innovation) *innovation = Innovation{nu, pzz};
   const VecN xn = *x + k * nu;
   MatN pn = *p - k * pxz.transpose();
   if (!xn.allFinite() || !SymmetrizeAndCheck<N>(&pn)) return Status::kNumericalFailure;

@@ -85,15 +85,35 @@ void Dijkstra(const double* beta, int n, RouteSolver::Result* out) {
   }
 }
 
+// A distance beyond which link.Beta is exactly 0 (infinity if there is none), cheap to compute:
+// for the erfc fit, 0.5 erfc(z) <= 0.5 exp(-z^2) <= offset once z^2 >= ln(1 / (2 offset)), z >= 0,
+// so Beta clamps to 0 there. Lets Solve skip erfc for far pairs; the result is unchanged.
+double ZeroBeyond(const LinkModel& link) {
+  switch (link.kind) {
+    case LinkModel::Kind::kPerfect:
+      return std::numeric_limits<double>::infinity();
+    case LinkModel::Kind::kDisc:
+      return link.disc_radius_m;
+    case LinkModel::Kind::kErfc:
+      break;
+  }
+  if (!(link.offset > 0) || !(link.width_m > 0)) return std::numeric_limits<double>::infinity();
+  if (link.offset >= 0.5) return link.center_m;
+  return link.center_m + link.width_m * std::sqrt(-std::log(2.0 * link.offset));
+}
+
 }  // namespace
 
 void RouteSolver::Solve(const Eigen::Vector3d* p, int n, const LinkModel& link, Result* out) {
   n = std::min(n, kMaxNodes);
   double beta[kMaxNodes * kMaxNodes];
+  const double cut = ZeroBeyond(link);
+  const double cut2 = std::isfinite(cut) ? cut * cut : std::numeric_limits<double>::infinity();
   for (int i = 0; i < n; ++i) {
     beta[i * n + i] = 0.0;
     for (int j = i + 1; j < n; ++j) {
-      const double b = link.Beta((p[i] - p[j]).norm());
+      const double d2 = (p[i] - p[j]).squaredNorm();
+      const double b = d2 > cut2 ? 0.0 : link.Beta(std::sqrt(d2));
       beta[i * n + j] = b;
       beta[j * n + i] = b;
     }

@@ -7,6 +7,9 @@
 #include <vector>
 
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/covariance.h>
+#include <ceres/normal_prior.h>
+#include <ceres/problem.h>
 #include <gtest/gtest.h>
 
 #include "common/estimation/batch.h"
@@ -64,6 +67,49 @@ TEST(BatchCost, AnalyticJacobiansMatchAutomaticDifferentiation) {
       EXPECT_NEAR(jb[4 * i + k], ja[k], 1e-12 * std::max(1.0, std::abs(ja[k]))) << i << " " << k;
     }
   }
+}
+
+TEST(BatchCost, CompressedFormHasTheNormalEquationsOfTheFullProblem) {
+  // J~^T J~ = J^T J, J~^T e~ = J^T e and |e~| = |e|, with J, e from automatic differentiation.
+  const auto ms = Flight(models::kSigmaDb, 12, 60);
+  std::vector<double> sx, sy, sz, z, w;
+  for (const auto& m : ms) {
+    sx.push_back(m.sensor[0]);
+    sy.push_back(m.sensor[1]);
+    sz.push_back(m.sensor[2]);
+    z.push_back(m.rssi_dbm);
+    w.push_back(1.0 / 3.0);
+  }
+  const int n = static_cast<int>(ms.size());
+  const double x[4] = {kTruth[0] + 40, kTruth[1] - 25, 11.2, 3.3};
+  const double* params[1] = {x};
+  Eigen::Matrix4d h = Eigen::Matrix4d::Zero();
+  Eigen::Vector4d g = Eigen::Vector4d::Zero();
+  double ee = 0;
+  for (int i = 0; i < n; ++i) {
+    ceres::AutoDiffCostFunction<RssiResidualFunctor, 1, 4> ad(
+        new RssiResidualFunctor{z[i], sx[i], sy[i], sz[i], w[i]});
+    double e = 0;
+    Eigen::RowVector4d j;
+    double* js[1] = {j.data()};
+    ASSERT_TRUE(ad.Evaluate(params, &e, js));
+    h += j.transpose() * j;
+    g += j.transpose() * e;
+    ee += e * e;
+  }
+  RssiCompressedCost cost(sx.data(), sy.data(), sz.data(), z.data(), w.data(), n);
+  Eigen::Matrix<double, 5, 1> r;
+  Eigen::Matrix<double, 5, 4, Eigen::RowMajor> jt;
+  double* jts[1] = {jt.data()};
+  ASSERT_TRUE(cost.Evaluate(params, r.data(), jts));
+  const double tol = 1e-9;
+  EXPECT_NEAR((jt.transpose() * jt - h).norm(), 0, tol * h.norm());
+  EXPECT_NEAR((jt.transpose() * r - g).norm(), 0, tol * std::max(1.0, g.norm()));
+  EXPECT_NEAR(r.squaredNorm(), ee, tol * ee);
+  // Cost-only evaluation: the same norm.
+  Eigen::Matrix<double, 5, 1> r2;
+  ASSERT_TRUE(cost.Evaluate(params, r2.data(), nullptr));
+  EXPECT_NEAR(r2.squaredNorm(), ee, tol * ee);
 }
 
 TEST(BatchCost, RobustJacobiansMatchNumericDifferentiation) {
@@ -168,27 +214,92 @@ TEST(BatchSmoother, OrderIndependentAndDropsDuplicates) {
   EXPECT_EQ(sa.covariance, sb.covariance);
 }
 
-TEST(BatchSmoother, OneBlockEqualsOneBlockPerMeasurement) {
+TEST(BatchSmoother, AllShapesGiveTheSameSolution) {
   auto ms = Flight(models::kSigmaDb, 10, 120);
   for (RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
-    BatchOptions o1, o2;
-    o1.loss = o2.loss = loss;
-    o2.single_block = false;
-    o1.function_tolerance = o2.function_tolerance = 1e-14;
-    o1.parameter_tolerance = o2.parameter_tolerance = 1e-14;
-    BatchSmoother a(o1), b(o2);
-    for (const auto& m : ms) {
-      a.Add(m);
-      b.Add(m);
+    for (BatchShape shape : {BatchShape::kCompressed, BatchShape::kPerMeasurement}) {
+      BatchOptions o1, o2;
+      o1.loss = o2.loss = loss;
+      o1.shape = BatchShape::kDenseBlock;
+      o2.shape = shape;
+      o1.function_tolerance = o2.function_tolerance = 1e-14;
+      o1.parameter_tolerance = o2.parameter_tolerance = 1e-14;
+      BatchSmoother a(o1), b(o2);
+      for (const auto& m : ms) {
+        a.Add(m);
+        b.Add(m);
+      }
+      a.SetPrior(Vec4(50, -50, 11.5, 3.5));
+      b.SetPrior(Vec4(50, -50, 11.5, 3.5));
+      const BatchSummary sa = a.Solve(), sb = b.Solve();
+      ASSERT_TRUE(sa.status == Status::kOk || sa.status == Status::kNoConvergence) << sa.message;
+      ASSERT_TRUE(sb.status == Status::kOk || sb.status == Status::kNoConvergence) << sb.message;
+      EXPECT_NEAR(sa.final_cost, sb.final_cost, 1e-8 * sa.final_cost);
+      EXPECT_NEAR((sa.mean - sb.mean).head<2>().norm(), 0, 1e-3);
+      if (loss == RobustLoss::kNone) {
+        EXPECT_NEAR((sa.covariance - sb.covariance).norm(), 0, 1e-6 * sa.covariance.norm());
+      }
     }
-    a.SetPrior(Vec4(50, -50, 11.5, 3.5));
-    b.SetPrior(Vec4(50, -50, 11.5, 3.5));
-    const BatchSummary sa = a.Solve(), sb = b.Solve();
-    ASSERT_TRUE(sa.status == Status::kOk || sa.status == Status::kNoConvergence) << sa.message;
-    ASSERT_TRUE(sb.status == Status::kOk || sb.status == Status::kNoConvergence) << sb.message;
-    EXPECT_NEAR(sa.final_cost, sb.final_cost, 1e-8 * sa.final_cost);
-    EXPECT_NEAR((sa.mean - sb.mean).head<2>().norm(), 0, 1e-3);
   }
+}
+
+TEST(BatchSmoother, CovarianceEqualsCeresCovarianceOfTheFullProblem) {
+  // The smoother runs ceres::Covariance on an information-equivalent 4-row block; it must equal
+  // ceres::Covariance on the problem with one residual block per measurement.
+  const auto ms = Flight(models::kSigmaDb, 13, 120);
+  BatchSmoother b;
+  for (const auto& m : ms) b.Add(m);
+  const Vec4 prior(kTruth[0] + 60, kTruth[1] + 60, 11.5, 3.5);
+  b.SetPrior(prior);
+  const BatchSummary s = b.Solve();
+  ASSERT_EQ(s.status, Status::kOk) << s.message;
+  Vec4 x = s.mean;
+  ceres::Problem problem;
+  for (const auto& m : ms) {
+    problem.AddResidualBlock(new RssiResidual(m.rssi_dbm, m.sensor, 3.0), nullptr, x.data());
+  }
+  const Mat4 sqrt_info = RssiTuning::Thesis().p0.diagonal().cwiseSqrt().cwiseInverse().asDiagonal();
+  problem.AddResidualBlock(new ceres::NormalPrior(sqrt_info, prior), nullptr, x.data());
+  ceres::Covariance::Options copt;
+  copt.algorithm_type = ceres::DENSE_SVD;
+  ceres::Covariance cov(copt);
+  const std::vector<std::pair<const double*, const double*>> blocks = {{x.data(), x.data()}};
+  ASSERT_TRUE(cov.Compute(blocks, &problem));
+  Mat4 c;
+  ASSERT_TRUE(cov.GetCovarianceBlock(x.data(), x.data(), c.data()));
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      EXPECT_NEAR(s.covariance(i, j), c(i, j), 1e-6 * std::sqrt(c(i, i) * c(j, j))) << i << j;
+    }
+  }
+}
+
+TEST(BatchSmoother, GlobalSearchEscapesAWrongStart) {
+  // Started on the far side of the flight with a prior there, local Levenberg-Marquardt alone
+  // stops in a wrong minimum on this flight (seed 16: ~800 m off); the global search finds the
+  // truth.
+  const auto ms = Flight(models::kSigmaDb, 16, 300);
+  const Vec4 wrong(kTruth[0] - 700, kTruth[1] + 600, 11.5, 3.5);
+  BatchOptions local;
+  local.global_search = false;
+  BatchSmoother a(local), b;
+  for (const auto& m : ms) {
+    a.Add(m);
+    b.Add(m);
+  }
+  a.SetPrior(wrong);
+  b.SetPrior(wrong);
+  const BatchSummary sa = a.Solve();
+  EXPECT_FALSE(sa.searched);
+  EXPECT_GT((sa.mean - kTruth).head<2>().norm(), 100.0);
+  const BatchSummary s = b.Solve();
+  ASSERT_EQ(s.status, Status::kOk) << s.message;
+  EXPECT_TRUE(s.searched);
+  EXPECT_GT(s.starts, 1);
+  EXPECT_LT((s.mean - kTruth).head<2>().norm(), 15.0);
+  EXPECT_LT(s.final_cost, sa.final_cost);
+  // A second solve with no new data does not search again.
+  EXPECT_FALSE(b.Solve().searched);
 }
 
 TEST(BatchSmoother, RejectsInvalidMeasurements) {

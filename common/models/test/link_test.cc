@@ -75,5 +75,29 @@ TEST(RouteSolver, DiscChainCounterExample) {
   EXPECT_EQ(without2.beta[2], 0.0);
 }
 
+TEST(RouteSolver, SolveEqualsTheMatrixOfLinkBetas) {
+  // Solve skips erfc for pairs beyond the distance where Beta is exactly 0; the result must equal
+  // SolveMatrix on the full matrix of link.Beta values, for the fit and for other offsets.
+  for (const LinkModel& link : {LinkModel::Thesis(), LinkModel::Erfc(300, 120, 0.01),
+                                LinkModel::Erfc(461, 195, 0.6), LinkModel::Disc(250)}) {
+    constexpr int n = 17;
+    Eigen::Vector3d p[n];
+    for (int i = 0; i < n; ++i) {
+      p[i] = Eigen::Vector3d(97.0 * ((i * 37) % 23) - 1100, 89.0 * ((i * 53) % 29) - 1200, 100);
+    }
+    double b[n * n];
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) b[i * n + j] = i == j ? 0.0 : link.Beta((p[i] - p[j]).norm());
+    }
+    RouteSolver::Result fast, ref;
+    RouteSolver::Solve(p, n, link, &fast);
+    RouteSolver::SolveMatrix(b, n, &ref);
+    for (int i = 0; i < n; ++i) {
+      EXPECT_EQ(fast.beta[i], ref.beta[i]) << i;
+      EXPECT_EQ(fast.via[i], ref.via[i]) << i;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace meshsense::models
