@@ -233,7 +233,8 @@ Actions GatewayCore::Tick(int64_t now_ns) {
     } else {
       a.setpoint = sp;
       health_.Counter("setpoints_sent")++;
-      if (mode_ != ApMode::kOffboard && now_ns >= offboard_.next_ns) {
+      // A pilot who took over (a manual mode) is never fought: no OFFBOARD requests then.
+      if (mode_ != ApMode::kOffboard && mode_ != ApMode::kManual && now_ns >= offboard_.next_ns) {
         a.offboard = true;
         health_.Counter("offboard_requests")++;
         offboard_.next_ns = now_ns + Ns(p_.command_retry_s);

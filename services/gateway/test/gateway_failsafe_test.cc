@@ -210,6 +210,14 @@ TEST_F(GatewayFailsafe, OffboardIsRequestedUntilTheAutopilotIsInOffboard) {
   EXPECT_EQ(requests, 4) << "every command_retry_s (0.5 s) for 2 s";
 }
 
+TEST_F(GatewayFailsafe, APilotInManualIsNeverOverridden) {
+  core_.OnPlan(MakePlan(1, kT0, std::vector<double>(5, 0.1)), kT0);
+  for (const auto& [t, a] : Run(kT0, kT0 + 3 * kSec, ApMode::kManual)) {
+    EXPECT_TRUE(a.setpoint);
+    EXPECT_FALSE(a.offboard);
+  }
+}
+
 TEST_F(GatewayFailsafe, ThreeMissedHeartbeatsDegradeAndReconnect) {
   health_.SetState(msg::STATE_OK);
   core_.OnEvent(autopilot::ApHeartbeat{ApMode::kLoiter, true}, kT0);
