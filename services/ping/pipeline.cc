@@ -214,11 +214,10 @@ class Observer {
         }
       }
     });
-    thread_ = std::thread([this] { Run(); });
+    estimates_.SetListener([this](dds::Reader<msg::TargetEstimate>& r) { OnEstimates(r); });
   }
   ~Observer() {
-    stop_.store(true);
-    thread_.join();
+    estimates_.SetListener(nullptr);
     StopRssi();
   }
   /// Stops listening to RssiMeasurement (it costs ingest a delivery per line).
@@ -275,30 +274,27 @@ class Observer {
     std::deque<Pending> pending;
   };
 
-  void Run() {
-    dds::Waiter waiter(estimates_.data_condition());
+  // On the middleware's thread: stamps each estimate as it arrives (no hop to another thread).
+  void OnEstimates(dds::Reader<msg::TargetEstimate>& r) {
     msg::TargetEstimate e;
-    while (!stop_.load()) {
-      waiter.Wait(0.05);
-      while (estimates_.Take(e)) {
-        const int64_t now = SteadyNowNs();
-        const size_t i = e.emitter_id() - 1;
-        std::lock_guard<std::mutex> lock(mutex_);
-        if (i >= per_emitter_.size()) continue;
-        auto& pe = per_emitter_[i];
-        if (e.estimator() == msg::ESTIMATOR_UKF) {
-          if (e.measurements() > pe.ukf) {
-            pe.ukf = e.measurements();
-            pe.ukf_ns = now;
-          }
-          while (!pe.pending.empty() && pe.pending.front().count <= pe.ukf) {
-            if (latency_on_) latencies_us_.push_back((now - pe.pending.front().written_ns) * 1e-3);
-            pe.pending.pop_front();
-          }
-        } else if (e.estimator() == msg::ESTIMATOR_BATCH && e.measurements() > pe.batch) {
-          pe.batch = e.measurements();
-          pe.batch_ns = now;
+    while (r.Take(e)) {
+      const int64_t now = SteadyNowNs();
+      const size_t i = e.emitter_id() - 1;
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (i >= per_emitter_.size()) continue;
+      auto& pe = per_emitter_[i];
+      if (e.estimator() == msg::ESTIMATOR_UKF) {
+        if (e.measurements() > pe.ukf) {
+          pe.ukf = e.measurements();
+          pe.ukf_ns = now;
         }
+        while (!pe.pending.empty() && pe.pending.front().count <= pe.ukf) {
+          if (latency_on_) latencies_us_.push_back((now - pe.pending.front().written_ns) * 1e-3);
+          pe.pending.pop_front();
+        }
+      } else if (e.estimator() == msg::ESTIMATOR_BATCH && e.measurements() > pe.batch) {
+        pe.batch = e.measurements();
+        pe.batch_ns = now;
       }
     }
   }
@@ -311,8 +307,6 @@ class Observer {
   bool latency_on_ = false;
   uint64_t max_seq_ = 0;
   int64_t max_seq_ns_ = 0, first_rssi_ns_ = 0;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
 };
 
 // Publishes VehicleState along Sky::At at 50 Hz.
