@@ -388,7 +388,7 @@ int RunPipeline(uint64_t samples, const PipelineOptions& o, bool json_out) {
         << "node_id: 0\n"
         << common << "fusion:\n  journal: " << dir
         << "/fusion.journal\n  estimate_min_interval_s: " << kEstimateIntervalS
-        << "\n  batch_period_s: 2.0\n"
+        << "\n"
            "  backfill_period_s: 0.1\n";
   }
   std::fprintf(stderr, "ping: pipeline in %s (DDS domain %u)\n", dir.c_str(), domain);
