@@ -11,8 +11,10 @@
 
 #include <atomic>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <sstream>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -47,6 +49,12 @@ class FakeAutopilot {
   }
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   void set_alive(bool alive) { alive_ = alive; }
+  /// Sends raw bytes to the gateway (once it has spoken); false before that.
+  bool SendRaw(const std::vector<uint8_t>& bytes) {
+    if (!have_peer_) return false;
+    return sendto(fd_, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&peer_),
+                  sizeof peer_) == static_cast<ssize_t>(bytes.size());
+  }
   std::vector<std::pair<double, mav::Frame>> Frames() {
     std::lock_guard<std::mutex> l(m_);
     return frames_;
@@ -181,6 +189,7 @@ class GatewayProcess : public ::testing::Test {
       msg::ServiceHealth h;
       while (health_.Take(h)) {
         if (h.node_id() != 1 || h.service() != "gateway") continue;
+        last_health_ = h;
         if (pred(h)) {
           if (out) *out = h;
           return true;
@@ -204,6 +213,7 @@ class GatewayProcess : public ::testing::Test {
   dds::Waiter health_waiter_;
   NotifySocket notify_;
   std::unique_ptr<Process> gateway_;
+  msg::ServiceHealth last_health_;
 };
 
 TEST_F(GatewayProcess, PlanRunningOutCommandsLoiterAtTheCurrentPosition) {
@@ -324,6 +334,144 @@ TEST_F(GatewayProcess, AMissingSerialDeviceIsReopenedWhenItAppears) {
   }
   EXPECT_EQ(heartbeats, 2) << gateway_->Stderr();
   pty.Close();
+}
+
+std::vector<std::vector<uint8_t>> MavlinkCorpus() {
+  std::vector<std::vector<uint8_t>> out;
+  for (const auto& e : std::filesystem::directory_iterator(SourceDir() + "/tests/corpus/mavlink")) {
+    if (e.path().extension() != ".hex") continue;
+    std::ifstream in(e.path());
+    std::string line, hex;
+    std::vector<uint8_t> bytes;
+    while (std::getline(in, line)) {
+      if (!line.empty() && line[0] == '#') continue;
+      std::istringstream is(line);
+      while (is >> hex) bytes.push_back(static_cast<uint8_t>(std::stoul(hex, nullptr, 16)));
+    }
+    out.push_back(bytes);
+  }
+  return out;
+}
+
+TEST_F(GatewayProcess, MalformedMavlinkCorpusIsCountedNeverACrash) {
+  FakeAutopilot ap(1);
+  Start("  autopilot: udp\n  udp: {local: \"127.0.0.1:0\", remote: \"" + ap.address() + "\"}\n");
+  ASSERT_TRUE(WaitHealth(
+      [](const msg::ServiceHealth& h) { return CounterOf(h, "autopilot_heartbeats") > 0; }, 20))
+      << gateway_->Stderr();
+  const auto corpus = MavlinkCorpus();
+  ASSERT_GE(corpus.size(), 10u);
+  // What the gateway's parser must count: the same datagrams through our parser. The fake
+  // autopilot pauses meanwhile so that nothing interleaves (well within the 3 s heartbeat limit),
+  // and each round waits until the gateway counted it (a burst could overflow a UDP buffer).
+  ap.set_alive(false);
+  msg::ServiceHealth h0;
+  ASSERT_TRUE(WaitHealth([](const msg::ServiceHealth&) { return true; }, 5, &h0));
+  mav::Parser reference;
+  const int rounds = 5;
+  for (int round = 0; round < rounds; ++round) {
+    for (const auto& bytes : corpus) {
+      ASSERT_TRUE(ap.SendRaw(bytes));
+      reference.Feed(bytes.data(), bytes.size(), [](const mav::Frame&) {});
+    }
+    const uint64_t flags = reference.stats().bad_flags;
+    ASSERT_TRUE(WaitHealth(
+        [&](const msg::ServiceHealth& s) {
+          return CounterOf(s, "mav_bad_flags") - CounterOf(h0, "mav_bad_flags") >= flags;
+        },
+        10))
+        << "round " << round;
+  }
+  ap.set_alive(true);
+  const auto& want = reference.stats();
+  auto delta = [&](const msg::ServiceHealth& s, const char* k) {
+    return CounterOf(s, k) - CounterOf(h0, k);
+  };
+  msg::ServiceHealth h;
+  const bool counted = WaitHealth(
+      [&](const msg::ServiceHealth& s) {
+        return delta(s, "mav_crc_errors") >= want.crc_errors &&
+               delta(s, "mav_bad_flags") >= want.bad_flags &&
+               delta(s, "mav_bad_length") >= want.bad_length;
+      },
+      20, &h);
+  std::printf(
+      "[ measured ] corpus x5 through the gateway: crc_errors %llu (expected %llu), "
+      "bad_length %llu (%llu), bad_flags %llu (%llu)\n",
+      static_cast<unsigned long long>(delta(h, "mav_crc_errors")),
+      static_cast<unsigned long long>(want.crc_errors),
+      static_cast<unsigned long long>(delta(h, "mav_bad_length")),
+      static_cast<unsigned long long>(want.bad_length),
+      static_cast<unsigned long long>(delta(h, "mav_bad_flags")),
+      static_cast<unsigned long long>(want.bad_flags));
+  std::string all;
+  for (const auto& c : last_health_.counters())
+    all += std::string(c.name()) + "=" + std::to_string(c.value()) + " ";
+  ASSERT_TRUE(counted) << all << gateway_->Stderr();
+  EXPECT_GE(want.crc_errors, 5u * 10);
+  EXPECT_EQ(delta(h, "mav_crc_errors"), want.crc_errors);
+  EXPECT_EQ(delta(h, "mav_bad_flags"), want.bad_flags);
+  EXPECT_EQ(delta(h, "mav_bad_length"), want.bad_length);
+  EXPECT_TRUE(gateway_->Running());
+  // Still listening: heartbeats keep counting, the service is healthy.
+  const uint64_t before = CounterOf(h, "autopilot_heartbeats");
+  EXPECT_TRUE(WaitHealth(
+      [&](const msg::ServiceHealth& s) {
+        return CounterOf(s, "autopilot_heartbeats") > before + 5 && s.state() == msg::STATE_OK;
+      },
+      20));
+}
+
+TEST_F(GatewayProcess, MalformedCanFramesAreCountedNeverACrash) {
+  // The test is the autopilot on the simulator's seqpacket "bus".
+  const std::string path = dir_ + "/can.sock";
+  std::string err;
+  const int listener = autopilot::ListenSeqpacket(path, &err);
+  ASSERT_GE(listener, 0) << err;
+  Start("  autopilot: can\n  can: {socket_path: " + path + "}\n");
+  pollfd p{listener, POLLIN, 0};
+  ASSERT_GT(poll(&p, 1, 10000), 0) << gateway_->Stderr();
+  const int bus = accept(listener, nullptr, nullptr);
+  ASSERT_GE(bus, 0);
+  std::ifstream in(SourceDir() + "/tests/corpus/can/frames.txt");
+  std::string line;
+  int frames = 0, bad = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    protocol::can::CanFrame f;
+    const std::string text = line.substr(0, line.find(' '));
+    if (!protocol::can::FromText(text, &f)) continue;
+    ASSERT_TRUE(autopilot::WriteCanFrame(bus, f));
+    ++frames;
+    // Not ok for the gateway: the corpus's bad frames, and the valid frames a companion sends
+    // (messages 0x10 and up), which it must not take from the bus.
+    if (line.find(" ok") == std::string::npos || (f.id >> 5) >= 0x10) ++bad;
+  }
+  const uint8_t junk[40] = {};
+  ASSERT_EQ(send(bus, junk, 5, 0), 5);
+  ASSERT_EQ(send(bus, junk, 40, 0), 40);
+  // Then a good status frame: the autopilot is alive.
+  ASSERT_TRUE(autopilot::WriteCanFrame(bus, protocol::can::Encode(protocol::can::ApStatus{}, 1)));
+  msg::ServiceHealth h;
+  ASSERT_TRUE(WaitHealth(
+      [](const msg::ServiceHealth& s) {
+        return CounterOf(s, "autopilot_heartbeats") >= 1 && CounterOf(s, "can_malformed") >= 2;
+      },
+      20, &h))
+      << gateway_->Stderr();
+  uint64_t counted = 0;
+  for (const char* k : {"can_wrong_dlc", "can_out_of_range", "can_unknown_id", "can_extended_id",
+                        "can_rtr", "can_filtered"})
+    counted += CounterOf(h, k);
+  std::printf(
+      "[ measured ] %d corpus frames, %d not ok: %llu counted by kind, %llu malformed "
+      "packets\n",
+      frames, bad, static_cast<unsigned long long>(counted),
+      static_cast<unsigned long long>(CounterOf(h, "can_malformed")));
+  EXPECT_EQ(counted, static_cast<uint64_t>(bad)) << "every bad frame counted once";
+  EXPECT_TRUE(gateway_->Running());
+  close(bus);
+  close(listener);
 }
 
 TEST_F(GatewayProcess, TimingOrderIsCheckedAtStartUp) {
