@@ -182,9 +182,10 @@ TEST(backfill, FusionStoppedTenSecondsThenRestartedHoldsEveryMeasurementOnce) {
       static_cast<unsigned long long>(At(in, "backfill_requests")),
       static_cast<unsigned long long>(late));
   EXPECT_GE(late, during);
-  // It asked for the gap, not for everything again.
+  // It asked for the gap, not for everything again: at most what it did not hold after the
+  // replay (plus one chunk of slack).
   EXPECT_GE(At(in, "backfill_samples"), during);
-  EXPECT_LT(At(in, "backfill_samples"), during + 100);
+  EXPECT_LE(At(in, "backfill_samples"), n - At(first, "replayed") + 24);
   EXPECT_EQ(rig.fusion->Stop(), 0) << rig.fusion->Log();
   EXPECT_EQ(rig.ingest->Stop(), 0) << rig.ingest->Log();
   EXPECT_EQ(CheckExactlyOnce(ReadJournal(rig.fusion_journal, io::kFusionJournal), n), "");
