@@ -258,8 +258,24 @@ void SimNode::WriteEndpoints() {
               {"autopilot_path", e->autopilot_path},
               {"receiver_path", e->receiver_path},
               {"receiver_device", e->rx.slave_path}};
-    if (e->spec->autopilot == "serial") a["autopilot_device"] = e->pty.slave_path;
-    if (e->spec->autopilot == "udp") a["udp_port"] = e->udp_port;
+    // The gateway: section that drives this aircraft (merge it into the gateway's config).
+    json g = {{"vehicle_id", e->spec->id},
+              {"airframe", e->spec->airframe.name},
+              {"autopilot", e->spec->autopilot},
+              {"origin",
+               {{"lat_deg", scenario_.origin.lat_deg},
+                {"lon_deg", scenario_.origin.lon_deg},
+                {"alt_m", scenario_.origin.alt_m}}}};
+    if (e->spec->autopilot == "serial") {
+      a["autopilot_device"] = e->pty.slave_path;
+      g["serial"] = {{"device", e->autopilot_path}};
+    } else if (e->spec->autopilot == "udp") {
+      a["udp_port"] = e->udp_port;
+      g["udp"] = {{"local", "127.0.0.1:0"}, {"remote", e->autopilot_path}};
+    } else {
+      g["can"] = {{"socket_path", e->autopilot_path}};
+    }
+    a["gateway"] = g;
     j["aircraft"].push_back(a);
   }
   const std::string tmp = run_dir_ + "/endpoints.json.tmp";

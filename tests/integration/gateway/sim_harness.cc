@@ -158,20 +158,15 @@ void SimHarness::StartSim(const std::string& scenario_yaml, double speed, double
     throw std::runtime_error("meshsense-sim not READY: " + sim->Stderr());
 }
 
-void SimHarness::StartGateway(const std::string& protocol, const std::string& extra) {
-  std::string link;
-  if (protocol == "serial") {
-    link = "  autopilot: serial\n  serial: {device: " + run_dir + "/aircraft-1-autopilot}\n";
-  } else if (protocol == "udp") {
-    std::ifstream in(run_dir + "/aircraft-1-autopilot.udp");
-    std::string address;
-    in >> address;
-    link = "  autopilot: udp\n  udp: {local: \"127.0.0.1:0\", remote: \"" + address + "\"}\n";
-  } else {
-    link = "  autopilot: can\n  can: {socket_path: " + run_dir + "/aircraft-1-autopilot}\n";
-  }
+void SimHarness::StartGateway(const std::string& protocol) {
+  // The sim says how to drive its aircraft: endpoints.json carries each one's gateway: section
+  // (JSON is YAML).
+  json endpoints = json::parse(std::ifstream(run_dir + "/endpoints.json"));
+  const json& gw = endpoints["aircraft"][0]["gateway"];
+  if (gw["autopilot"] != protocol)
+    throw std::runtime_error("the scenario's aircraft 1 is not on " + protocol);
   const std::string config = dir + "/gateway.yaml";
-  std::ofstream(config) << CommonYaml() << "node_id: 1\nclock: sim\ngateway:\n" << link << extra;
+  std::ofstream(config) << CommonYaml() << "node_id: 1\nclock: sim\ngateway: " << gw.dump() << "\n";
   gw_notify_ = std::make_unique<NotifySocket>();
   gateway = std::make_unique<Process>(
       std::vector<std::string>{BinDir() + "/meshsense-gateway", "--config", config},

@@ -59,8 +59,9 @@ class SimHarness {
 
   /// Writes the scenario and starts the sim; waits for READY.
   void StartSim(const std::string& scenario_yaml, double speed, double duration_s);
-  /// Starts a gateway for aircraft 1 on `protocol` (serial | udp | can); waits for READY.
-  void StartGateway(const std::string& protocol, const std::string& extra_gateway_yaml = "");
+  /// Starts a gateway for aircraft 1 (on `protocol`: serial | udp | can) with the gateway:
+  /// section the sim wrote to endpoints.json; waits for READY.
+  void StartGateway(const std::string& protocol);
   void KillGateway();
   /// Waits for the sim to finish its duration; its exit status.
   std::optional<int> WaitSim(double timeout_s);
