@@ -104,8 +104,16 @@ FilterRunResult RunFilterExperiment(const FilterExperimentConfig& c, uint64_t se
   ekf.Reset(x0, t.p0);
   ukf_thesis.Reset(x0, t.p0);
   ukf_single.Reset(x0, td.p0);
-  ukf.InitializeDisc(ms.front().sensor, radio_mean, radio_cov);
-  ukf2.InitializeDisc(ms.front().sensor, radio_mean, radio_cov);
+  if (c.init_error_m < 0) {
+    // Thesis initialisation: the initial estimate carries no information beyond "within the
+    // listening radius", which is what the disc says.
+    ukf.InitializeDisc(ms.front().sensor, radio_mean, radio_cov);
+    ukf2.InitializeDisc(ms.front().sensor, radio_mean, radio_cov);
+  } else {
+    // A given initial error: N(x0, P0) is then a fair prior.
+    ukf.InitializeGaussian(x0, td.p0);
+    ukf2.InitializeGaussian(x0, td.p0);
+  }
   std::vector<RssiEstimator*> filters = {&ekf, &ukf_thesis, &ukf_single, &ukf, &ukf2};
   std::vector<std::string> names = {"ekf", "ukf_thesis", "ukf_single", "ukf", "ukf2"};
   if (c.run_pf) {

@@ -8,7 +8,8 @@
 ///   ekf         the thesis EKF (Joseph form), thesis tuning, started at the initial estimate
 ///   ukf_thesis  the thesis UKF: preset weights (Wm0 = -1/3), thesis tuning, initial estimate
 ///   ukf_single  a single UKF with our default weights and tuning, initial estimate (ablation)
-///   ukf         our default: Gaussian-sum UKF tiling the listening disc, default tuning
+///   ukf         our default: Gaussian-sum UKF tiling the listening disc (with init_error_m >= 0:
+///               splitting N(initial estimate, P0) instead), default tuning
 ///   ukf2        the same with kappa and alpha fixed (thesis Table 5.1's 2-state filter)
 ///   pf          the thesis particle filter (disc initialisation), thesis tuning
 ///   batch       the Ceres smoother over all measurements so far, prior N(initial estimate, P0),

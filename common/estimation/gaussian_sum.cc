@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include "common/models/rssi.h"
 
@@ -45,26 +46,8 @@ Status RssiGaussianSumUkf::InitializeDisc(const Vec3& sensor, const Eigen::Vecto
   }
   Eigen::Matrix2d rc = 0.5 * (radio_cov + radio_cov.transpose());
   if (!options_.fix_radio && !SymmetrizeAndCheck<2>(&rc)) return Record(Status::kInvalidInput);
-  // Hexagonal grid: rows spacing * sqrt(3)/2 apart, every other row shifted by spacing / 2. If the
-  // disc needs more than max_components, the spacing grows until it fits.
-  double s = options_.spacing_m;
-  const double r0 = options_.listen_radius_m;
   std::vector<Eigen::Vector2d> centres;
-  for (;;) {
-    centres.clear();
-    const double dy = s * std::sqrt(3.0) / 2.0;
-    const int rows = static_cast<int>(std::floor(r0 / dy));
-    for (int i = -rows; i <= rows; ++i) {
-      const double off = (i & 1) ? 0.5 * s : 0.0;
-      const int cols = static_cast<int>(std::floor(r0 / s)) + 1;
-      for (int j = -cols; j <= cols; ++j) {
-        const Eigen::Vector2d c(j * s + off, i * dy);
-        if (c.norm() <= r0) centres.push_back(c);
-      }
-    }
-    if (static_cast<int>(centres.size()) <= options_.max_components) break;
-    s *= 1.1;
-  }
+  const double s = HexGrid(options_.spacing_m, options_.listen_radius_m, &centres);
   const double sd = options_.sigma_fraction * s;
   Mat4 p = Mat4::Zero();
   p(0, 0) = p(1, 1) = sd * sd;
@@ -75,6 +58,65 @@ Status RssiGaussianSumUkf::InitializeDisc(const Vec3& sensor, const Eigen::Vecto
     comp_.push_back(
         Component{Vec4(sensor[0] + c[0], sensor[1] + c[1], radio_mean[0], radio_mean[1]), p, logw});
   }
+  since_merge_ = 0;
+  ComputeMoments();
+  MarkInitialized();
+  return Record(Status::kOk);
+}
+
+double RssiGaussianSumUkf::HexGrid(double spacing, double radius,
+                                   std::vector<Eigen::Vector2d>* out) const {
+  // Rows spacing * sqrt(3)/2 apart, every other row shifted by spacing / 2.
+  double s = spacing;
+  for (;;) {
+    out->clear();
+    const double dy = s * std::sqrt(3.0) / 2.0;
+    const int rows = static_cast<int>(std::floor(radius / dy));
+    const int cols = static_cast<int>(std::floor(radius / s)) + 1;
+    for (int i = -rows; i <= rows; ++i) {
+      const double off = (i & 1) ? 0.5 * s : 0.0;
+      for (int j = -cols; j <= cols; ++j) {
+        const Eigen::Vector2d c(j * s + off, i * dy);
+        if (c.norm() <= radius) out->push_back(c);
+      }
+    }
+    if (static_cast<int>(out->size()) <= options_.max_components) return s;
+    s *= 1.1;
+  }
+}
+
+Status RssiGaussianSumUkf::InitializeGaussian(const Vec4& mean, const Mat4& cov) {
+  if (!weights_ok_ || !ValidGaussian(mean, cov)) return Record(Status::kInvalidInput);
+  const double sd = options_.sigma_fraction * options_.spacing_m;
+  const Eigen::Matrix2d pp =
+      0.5 * (cov.topLeftCorner<2, 2>() + cov.topLeftCorner<2, 2>().transpose());
+  // The spread left for the component means: pp - sd^2 I, if it is positive definite.
+  Eigen::Matrix2d spread = pp - sd * sd * Eigen::Matrix2d::Identity();
+  Eigen::LLT<Eigen::Matrix2d> llt(spread);
+  if (llt.info() != Eigen::Success || !(spread.determinant() > 0)) {
+    return Reset(mean, cov);  // already narrower than one component: a plain UKF
+  }
+  // Grid in whitened coordinates u (spread = L L^T, offset = L u), spacing chosen so neighbouring
+  // components are about `spacing_m` apart along the narrower axis.
+  const Eigen::Matrix2d l = llt.matrixL();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(spread);
+  const double unit = options_.spacing_m / std::sqrt(es.eigenvalues().maxCoeff());
+  std::vector<Eigen::Vector2d> grid;
+  HexGrid(unit, 3.5, &grid);
+  Mat4 p = 0.5 * (cov + cov.transpose());
+  p.topLeftCorner<2, 2>() = sd * sd * Eigen::Matrix2d::Identity();
+  // Keep the cross-covariances of position with kappa/alpha out: components are position slices.
+  p.topRightCorner<2, 2>().setZero();
+  p.bottomLeftCorner<2, 2>().setZero();
+  if (options_.fix_radio) p.bottomRightCorner<2, 2>().setZero();
+  comp_.clear();
+  for (const auto& u : grid) {
+    const Eigen::Vector2d d = l * u;
+    Vec4 x = mean;
+    x.head<2>() += d;
+    comp_.push_back(Component{x, p, -0.5 * u.squaredNorm()});
+  }
+  Normalize(&comp_);
   since_merge_ = 0;
   ComputeMoments();
   MarkInitialized();

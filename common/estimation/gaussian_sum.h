@@ -53,6 +53,11 @@ class RssiGaussianSumUkf final : public RssiEstimator {
   Status InitializeDisc(const Vec3& sensor, const Eigen::Vector2d& radio_mean,
                         const Eigen::Matrix2d& radio_cov);
 
+  /// A trusted Gaussian prior N(mean, cov), split into components where its position spread is
+  /// wider than one component (hexagonal grid out to 3.5 sigma of N(mean, cov - S), S the component
+  /// covariance, weights from that density); a single component (a plain UKF) when it is not.
+  Status InitializeGaussian(const Vec4& mean, const Mat4& cov);
+
   int components() const { return static_cast<int>(comp_.size()); }
   /// Component i: weight, mean, covariance (for inspection and plots).
   double component_weight(int i) const { return std::exp(comp_[i].logw); }
@@ -77,6 +82,9 @@ class RssiGaussianSumUkf final : public RssiEstimator {
   void Normalize(std::vector<Component>* c) const;
   void Merge();
   void ComputeMoments();
+  /// Hexagonal grid of unit spacing scaled by `spacing`, points within `radius`; the spacing grows
+  /// until at most max_components points fit. Returns the spacing used.
+  double HexGrid(double spacing, double radius, std::vector<Eigen::Vector2d>* out) const;
 
   UkfParams params_;
   UnscentedWeights w4_, w2_;

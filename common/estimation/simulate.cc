@@ -26,7 +26,8 @@ Trajectory Orbit(const OrbitOptions& o, double duration_s, double dt_s) {
     p.t_s = tk;
     p.position = Vec3(o.center[0] + o.radius_m * std::cos(th),
                       o.center[1] + o.radius_m * std::sin(th), o.altitude_m);
-    p.psi_rad = models::WrapAngle(th + (o.clockwise ? 0.5 : -0.5) * kTwoPi / 2.0);
+    // Velocity is along d/dth (cos th, sin th) = (cos(th + pi/2), sin(th + pi/2)) when clockwise.
+    p.psi_rad = models::WrapAngle(th + (o.clockwise ? 0.25 : -0.25) * kTwoPi);
     t.push_back(p);
   }
   return t;

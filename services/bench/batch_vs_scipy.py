@@ -6,8 +6,9 @@ usage: /usr/bin/python3 services/bench/batch_vs_scipy.py [--bin build/bin] [--me
 For each N: `meshsense-lab batch-data` writes the data set of BM_BatchSmoother/N (and the Ceres
 solution), scipy solves the same problem from the same start (residuals (h - z)/sigma plus the
 square-root-information prior of P0, analytic Jacobian, default tolerances 1e-8) with 'lm' and
-'trf', timed as the median of repeated solves; `meshsense-bench` times BM_BatchSmoother/N (median of
-repetitions, real time, covariance included for Ceres, not for scipy). Prints one JSON object:
+'trf', timed as the median of repeated solves; `meshsense-bench` times BM_BatchSmoother/N and
+BM_BatchSmootherDenseBlock/N (median of repetitions; covariance included for Ceres, not for scipy).
+Wall and CPU times are both reported: on a shared machine the CPU-time ratio is the stable one. Prints one JSON object:
 times, ratios scipy / Ceres, and how far apart the solutions are.
 """
 import argparse
@@ -55,13 +56,15 @@ def problem(csv, info):
 
 
 def time_solve(fun, jac, x0, method, min_time=1.0):
-    times, res = [], None
+    """Median wall and CPU (process) time of one solve."""
+    times, cpu, res = [], [], None
     t_end = time.perf_counter() + min_time
     while time.perf_counter() < t_end or len(times) < 5:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = least_squares(fun, x0, jac=jac, method=method)
         times.append(time.perf_counter() - t0)
-    return statistics.median(times), res
+        cpu.append(time.process_time() - c0)
+    return statistics.median(times), statistics.median(cpu), res
 
 
 def main():
@@ -80,32 +83,41 @@ def main():
             fun, jac, x0 = problem(csv, info)
             row = {"measurements": n}
             for method in ("lm", "trf"):
-                t, res = time_solve(fun, jac, x0, method)
+                t, c, res = time_solve(fun, jac, x0, method)
                 row[f"scipy_{method}_ms"] = t * 1e3
+                row[f"scipy_{method}_cpu_ms"] = c * 1e3
                 row[f"scipy_{method}_nfev"] = int(res.nfev)
                 row[f"scipy_{method}_cost"] = float(res.cost)
                 row[f"scipy_{method}_x"] = res.x.tolist()
             bench = json.loads(subprocess.run(
                 [os.path.join(a.bin, "meshsense-bench"),
-                 f"--benchmark_filter=^BM_BatchSmoother/{n}$", "--benchmark_format=json",
-                 f"--benchmark_repetitions={a.repetitions}",
+                 f"--benchmark_filter=^BM_BatchSmoother(DenseBlock)?/{n}$",
+                 "--benchmark_format=json", f"--benchmark_repetitions={a.repetitions}",
                  "--benchmark_report_aggregates_only=true"],
                 check=True, capture_output=True, text=True).stdout)
-            med = [b for b in bench["benchmarks"] if b.get("aggregate_name") == "median"][0]
-            scale = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[med["time_unit"]]
-            row["ceres_ms"] = med["real_time"] * scale
-            row["ceres_cpu_ms"] = med["cpu_time"] * scale
+            for b in bench["benchmarks"]:
+                if b.get("aggregate_name") != "median":
+                    continue
+                scale = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b["time_unit"]]
+                key = "ceres" if b["run_name"].startswith("BM_BatchSmoother/") else "ceres_dense"
+                row[f"{key}_ms"] = b["real_time"] * scale
+                row[f"{key}_cpu_ms"] = b["cpu_time"] * scale
             row["ceres_iterations"] = info["ceres"]["iterations"]
             row["ceres_cost"] = info["ceres"]["final_cost"]
             row["ceres_x"] = info["ceres"]["x"]
             row["ratio_lm_over_ceres"] = row["scipy_lm_ms"] / row["ceres_ms"]
             row["ratio_trf_over_ceres"] = row["scipy_trf_ms"] / row["ceres_ms"]
+            row["ratio_lm_over_ceres_cpu"] = row["scipy_lm_cpu_ms"] / row["ceres_cpu_ms"]
+            row["ratio_lm_over_ceres_dense_cpu"] = row["scipy_lm_cpu_ms"] / row["ceres_dense_cpu_ms"]
             row["max_abs_dx_lm_m"] = float(np.max(np.abs(
                 np.array(row["scipy_lm_x"][:2]) - np.array(row["ceres_x"][:2]))))
             out["runs"].append(row)
-            print(f"n={n}: ceres {row['ceres_ms']:.3f} ms, scipy lm {row['scipy_lm_ms']:.3f} ms, "
-                  f"trf {row['scipy_trf_ms']:.3f} ms (lm/ceres {row['ratio_lm_over_ceres']:.2f})",
-                  file=sys.stderr)
+            print(f"n={n}: wall ms: ceres {row['ceres_ms']:.3f} (dense block "
+                  f"{row['ceres_dense_ms']:.3f}), scipy lm {row['scipy_lm_ms']:.3f}, trf "
+                  f"{row['scipy_trf_ms']:.3f}; cpu ms: ceres {row['ceres_cpu_ms']:.3f} (dense "
+                  f"{row['ceres_dense_cpu_ms']:.3f}), lm {row['scipy_lm_cpu_ms']:.3f}, trf "
+                  f"{row['scipy_trf_cpu_ms']:.3f}; lm/ceres wall {row['ratio_lm_over_ceres']:.2f} "
+                  f"cpu {row['ratio_lm_over_ceres_cpu']:.2f}", file=sys.stderr)
     print(json.dumps(out, indent=1))
 
 

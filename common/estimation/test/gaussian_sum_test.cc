@@ -37,6 +37,24 @@ TEST(GaussianSumUkf, InitializeDiscMatchesTheUniformDisc) {
   EXPECT_NEAR(wsum, 1.0, 1e-12);
 }
 
+TEST(GaussianSumUkf, InitializeGaussianSplitsAWidePrior) {
+  RssiGaussianSumUkf f(RssiTuning::Default());
+  Mat4 p0 = RssiTuning::Thesis().p0;
+  p0(0, 0) = 4e4;
+  p0(0, 1) = p0(1, 0) = 5e3;
+  const Vec4 x0(300, -200, 11.5, 3.5);
+  ASSERT_EQ(f.InitializeGaussian(x0, p0), Status::kOk);
+  EXPECT_GT(f.components(), 20);
+  EXPECT_NEAR((f.mean() - x0).head<2>().norm(), 0, 1e-6);
+  // The mixture keeps the prior's position covariance (within the grid's discretisation).
+  EXPECT_NEAR(f.covariance()(0, 0), p0(0, 0), 0.03 * p0(0, 0));
+  EXPECT_NEAR(f.covariance()(1, 1), p0(1, 1), 0.03 * p0(1, 1));
+  EXPECT_NEAR(f.covariance()(0, 1), p0(0, 1), 0.03 * p0(0, 0));
+  // A prior narrower than one component is a single UKF.
+  ASSERT_EQ(f.InitializeGaussian(x0, Vec4(100, 100, 1e-7, 2e-4).asDiagonal()), Status::kOk);
+  EXPECT_EQ(f.components(), 1);
+}
+
 TEST(GaussianSumUkf, SingleComponentIsTheUkf) {
   // After Reset the mixture is one component and every update is the UKF's.
   RssiGaussianSumUkf gs(RssiTuning::Default());
