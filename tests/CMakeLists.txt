@@ -1,6 +1,6 @@
 # Integration (several real processes) and soak tests; unit tests live beside the code.
 meshsense_library(test_support
   SOURCES support/process.cc
-  PUBLIC_DEPS Threads::Threads)
+  PUBLIC_DEPS Threads::Threads meshsense::service)
 target_compile_definitions(meshsense_test_support PRIVATE MESHSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_subdirectory(integration)

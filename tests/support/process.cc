@@ -120,36 +120,4 @@ static std::string ReadFile(const std::string& p) {
 std::string Process::Stdout() const { return ReadFile(out_path_); }
 std::string Process::Stderr() const { return ReadFile(err_path_); }
 
-NotifySocket::NotifySocket() {
-  path_ = MakeTempDir("notify") + "/notify.sock";
-  fd_ = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  sockaddr_un addr{};
-  addr.sun_family = AF_UNIX;
-  std::strncpy(addr.sun_path, path_.c_str(), sizeof(addr.sun_path) - 1);
-  if (bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0)
-    throw std::runtime_error("cannot bind the notify socket");
-}
-
-NotifySocket::~NotifySocket() {
-  if (fd_ >= 0) close(fd_);
-  unlink(path_.c_str());
-}
-
-bool NotifySocket::WaitFor(const std::string& token, double timeout_s) {
-  for (const auto& m : messages_)
-    if (m.find(token) != std::string::npos) return true;
-  const double deadline = NowS() + timeout_s;
-  char buf[4096];
-  while (NowS() < deadline) {
-    pollfd p{fd_, POLLIN, 0};
-    int ms = static_cast<int>((deadline - NowS()) * 1000) + 1;
-    if (poll(&p, 1, ms) <= 0) continue;
-    ssize_t n = recv(fd_, buf, sizeof(buf), 0);
-    if (n <= 0) continue;
-    messages_.emplace_back(buf, static_cast<size_t>(n));
-    if (messages_.back().find(token) != std::string::npos) return true;
-  }
-  return false;
-}
-
 }  // namespace meshsense::testing

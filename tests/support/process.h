@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "common/service/notify_listener.h"
+
 namespace meshsense::testing {
 
 /// build/bin (from $MESHSENSE_BIN_DIR, set by CTest).
@@ -43,21 +45,7 @@ class Process {
 };
 
 /// An AF_UNIX datagram socket that collects sd_notify messages.
-class NotifySocket {
- public:
-  NotifySocket();
-  ~NotifySocket();
-  const std::string& path() const { return path_; }
-  /// Waits until a message containing `token` (e.g. "READY=1") arrives; false after timeout_s.
-  bool WaitFor(const std::string& token, double timeout_s);
-  /// Every message received so far.
-  const std::vector<std::string>& messages() const { return messages_; }
-
- private:
-  int fd_ = -1;
-  std::string path_;
-  std::vector<std::string> messages_;
-};
+using NotifySocket = ::meshsense::NotifyListener;
 
 /// Steady time in seconds.
 double NowS();

@@ -1,0 +1,643 @@
+#include "mission.h"
+
+#include <fcntl.h>
+#include <sched.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include <spdlog/spdlog.h>
+#include <yaml-cpp/yaml.h>
+#include <nlohmann/json.hpp>
+
+#include "common/dds/participant.h"
+#include "common/mesh/pair_drops.h"
+#include "common/netns/command.h"
+#include "common/netns/mesh.h"
+#include "common/service/notify_listener.h"
+#include "common/util/clock.h"
+#include "observer.h"
+#include "report.h"
+#include "services/sim/scenario.h"
+#include "supervisor.h"
+
+namespace meshsense::mission {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+constexpr uint32_t kSimNodeId = 999;      // the simulator's node id (and PKI grant)
+constexpr uint32_t kMonitorNodeId = 998;  // the launcher's observer
+
+std::atomic<bool> g_interrupted{false};
+
+std::string Bin(const std::string& name) {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  return (self.parent_path() / name).string();
+}
+
+/// The scenario's `mission:` section.
+struct Settings {
+  std::string comm = "multihop";
+  std::string order = "given";
+  bool security = false;
+  double drain_max_wall_s = 120;
+  double drain_margin_sim_s = 60;
+  double startup_timeout_s = 60;
+  double planner_budget_s = 0.5;
+  int planner_evaluations = 5000;
+  double mesh_update_s = 1.0;
+  std::string log_level = "info";
+
+  static Settings From(const Config& c) {
+    Settings s;
+    s.comm = c.GetChoice("comm", s.comm, {"perfect", "direct", "multihop"});
+    s.order = c.GetChoice("order", s.order, {"given", "auto"});
+    s.security = c.Get<bool>("security", s.security);
+    s.drain_max_wall_s = c.GetInRange<double>("drain_max_wall_s", s.drain_max_wall_s, 0.0, 3600.0);
+    s.drain_margin_sim_s =
+        c.GetInRange<double>("drain_margin_sim_s", s.drain_margin_sim_s, 1.0, 36000.0);
+    s.startup_timeout_s =
+        c.GetInRange<double>("startup_timeout_s", s.startup_timeout_s, 1.0, 600.0);
+    s.planner_budget_s = c.GetInRange<double>("planner_budget_s", s.planner_budget_s, 0.001, 60.0);
+    s.planner_evaluations =
+        c.GetInRange<int>("planner_evaluations", s.planner_evaluations, 10, 10000000);
+    s.mesh_update_s = c.GetInRange<double>("mesh_update_s", s.mesh_update_s, 0.1, 60.0);
+    s.log_level =
+        c.GetChoice("log_level", s.log_level, {"trace", "debug", "info", "warn", "error"});
+    return s;
+  }
+};
+
+struct NodeInfo {
+  uint32_t id = 0;
+  std::string ip = "127.0.0.1";
+  std::string config;
+};
+
+class Mission {
+ public:
+  explicit Mission(const MissionFlags& f) : f_(f) {}
+  int Run();
+
+ private:
+  void Prepare();
+  void MakeConfigs();
+  YAML::Node CommonConfig(uint32_t node_id, const std::string& ip) const;
+  void StartSim();
+  void StartNodes();
+  void Start(const std::string& name, std::vector<std::string> argv, uint32_t node_id,
+             bool wait_ready);
+  std::vector<std::string> Prefix(uint32_t node) const;
+  void UpdateMesh(bool perfect);
+  void Progress(bool final_line);
+  bool Drained() const;
+  void WriteReport(const std::string& outcome);
+  void InjectFault(std::mt19937_64& rng);
+  void EndPartitionIfDue();
+
+  MissionFlags f_;
+  Settings settings_;
+  sim::Scenario scenario_;
+  std::string out_, run_, logs_, cfg_dir_, pki_;
+  uint32_t domain_ = 0;
+  std::unique_ptr<netns::Mesh> mesh_;
+  std::map<uint32_t, NodeInfo> nodes_;  // 0 = ground, aircraft ids
+  NodeInfo sim_node_;
+  std::unique_ptr<Supervisor> sup_;
+  std::map<std::string, std::unique_ptr<NotifyListener>> notify_;
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<Observer> obs_;
+  json endpoints_;
+  int64_t start_ns_ = 0;
+  double duration_s_ = 0;
+  std::vector<json> drops_log_;
+  std::vector<json> counters_log_;
+  // soak
+  int faults_injected_ = 0;
+  std::vector<json> fault_log_;
+  uint32_t partitioned_ = 0;
+  int64_t partition_end_ns_ = 0;
+  int failsafe_before_ = 0;
+  double started_wall_ = 0;
+};
+
+void Mission::Prepare() {
+  scenario_ = sim::Scenario::Load(f_.scenario);
+  {
+    Config c = Config::Load(f_.scenario);
+    settings_ = Settings::From(c.Section("mission"));
+  }
+  if (f_.security == "on") settings_.security = true;
+  if (f_.security == "off") settings_.security = false;
+  duration_s_ =
+      f_.soak ? f_.duration_s : (f_.duration_s > 0 ? f_.duration_s : scenario_.duration_s);
+  out_ = fs::absolute(f_.out).string();
+  run_ = out_ + "/run";
+  logs_ = out_ + "/logs";
+  cfg_dir_ = out_ + "/config";
+  for (const auto& d : {out_, run_, logs_, cfg_dir_}) fs::create_directories(d);
+  for (const auto& stale : {run_ + "/fusion.journal"}) fs::remove(stale);
+  for (const auto& a : scenario_.aircraft)
+    fs::remove(run_ + "/ingest-" + std::to_string(a.id) + ".journal");
+  domain_ = static_cast<uint32_t>(getpid() % 200) + 10;
+  sup_ = std::make_unique<Supervisor>(logs_);
+
+  std::vector<uint32_t> ids = {0};
+  for (const auto& a : scenario_.aircraft) ids.push_back(a.id);
+  if (f_.mesh == "netns") {
+    if (geteuid() != 0)
+      throw std::runtime_error("--mesh netns needs root (network namespaces); use --mesh ideal");
+    netns::Mesh::RemoveStale();
+    const int subnet = static_cast<int>(getpid() % 400) + 50;
+    mesh_ = std::make_unique<netns::Mesh>(
+        netns::Mesh::Create("ms" + std::to_string(getpid()), ids, /*with_sim=*/true, subnet));
+    for (uint32_t id : ids) nodes_[id] = {id, mesh_->node(id).ip, ""};
+    sim_node_ = {kSimNodeId, mesh_->node(netns::kSimNode).ip, ""};
+    // The launcher watches from the simulator's namespace, which the mesh never drops.
+    const std::string ns = "/run/netns/" + mesh_->node(netns::kSimNode).ns;
+    const int fd = open(ns.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0 || setns(fd, CLONE_NEWNET) != 0)
+      throw std::runtime_error("cannot enter the simulator's namespace " + ns);
+    close(fd);
+  } else {
+    for (uint32_t id : ids) nodes_[id] = {id, "127.0.0.1", ""};
+    sim_node_ = {kSimNodeId, "127.0.0.1", ""};
+  }
+  if (settings_.security) {
+    pki_ = out_ + "/pki";
+    fs::remove_all(pki_);
+    std::string nodes;
+    for (uint32_t id : ids) nodes += std::to_string(id) + " ";
+    nodes += std::to_string(kMonitorNodeId);
+    const std::string tool =
+        fs::path(Bin("meshsense-mission")).parent_path().parent_path().parent_path().string() +
+        "/deploy/security/make-pki";
+    std::string found =
+        fs::exists(tool) ? tool : std::string(MESHSENSE_SOURCE_DIR) + "/deploy/security/make-pki";
+    netns::RunChecked({found, "init", pki_, "--nodes", nodes, "--sim"});
+  }
+  MakeConfigs();
+}
+
+YAML::Node Mission::CommonConfig(uint32_t node_id, const std::string& ip) const {
+  YAML::Node n;
+  n["node_id"] = node_id;
+  n["clock"] = "sim";
+  n["log_level"] = settings_.log_level;
+  YAML::Node dds;
+  dds["domain_id"] = domain_;
+  if (mesh_) {
+    // Across namespaces shared memory would bypass the emulated links: UDP only.
+    dds["shm"] = false;
+    dds["interfaces"].push_back(ip);
+    for (const auto& [id, n2] : nodes_) dds["peers"].push_back(n2.ip);
+    dds["peers"].push_back(sim_node_.ip);
+    dds["max_initial_peers"] = 8;
+  }
+  if (settings_.security) {
+    const std::string me = pki_ + "/node-" + std::to_string(node_id);
+    dds["security"]["ca"] = pki_ + "/ca.pem";
+    dds["security"]["certificate"] = me + "/cert.pem";
+    dds["security"]["private_key"] = me + "/key.pem";
+    dds["security"]["governance"] = pki_ + "/governance.p7s";
+    dds["security"]["permissions"] = me + "/permissions.p7s";
+    dds["security"]["crl"] = pki_ + "/crl.pem";
+  }
+  n["dds"] = dds;
+  return n;
+}
+
+void Mission::MakeConfigs() {
+  std::vector<std::pair<uint32_t, uint32_t>> prio;  // (priority, id)
+  for (const auto& a : scenario_.aircraft) prio.emplace_back(a.priority, a.id);
+  std::sort(prio.begin(), prio.end());
+  auto write = [&](const std::string& name, const YAML::Node& n) {
+    YAML::Emitter e;
+    e << n;
+    const std::string path = cfg_dir_ + "/" + name + ".yaml";
+    std::ofstream(path) << e.c_str() << "\n";
+    return path;
+  };
+  // Ground station: fusion and its link monitor.
+  {
+    YAML::Node n = CommonConfig(0, nodes_[0].ip);
+    n["fusion"]["journal"] = run_ + "/fusion.journal";
+    n["linkmon"]["position"].push_back(scenario_.base.x());
+    n["linkmon"]["position"].push_back(scenario_.base.y());
+    n["linkmon"]["position"].push_back(scenario_.base.z());
+    nodes_[0].config = write("node-0", n);
+  }
+  for (const auto& a : scenario_.aircraft) {
+    YAML::Node n = CommonConfig(a.id, nodes_[a.id].ip);
+    YAML::Node ing = n["ingest"];
+    ing["vehicle_id"] = a.id;
+    ing["device"] = run_ + "/aircraft-" + std::to_string(a.id) + "-receiver";
+    ing["journal"] = run_ + "/ingest-" + std::to_string(a.id) + ".journal";
+    for (const auto& e : scenario_.emitters) {
+      if (e.wifi_mac.empty()) continue;
+      YAML::Node m;
+      m["mac"] = e.wifi_mac;
+      m["emitter_id"] = e.id;
+      ing["wifi_macs"].push_back(m);
+    }
+    YAML::Node gw = n["gateway"];
+    gw["vehicle_id"] = a.id;
+    gw["airframe"] = a.airframe.name;
+    gw["autopilot"] = a.autopilot;
+    gw["origin"]["lat_deg"] = scenario_.origin.lat_deg;
+    gw["origin"]["lon_deg"] = scenario_.origin.lon_deg;
+    gw["origin"]["alt_m"] = scenario_.origin.alt_m;
+    const std::string ap = run_ + "/aircraft-" + std::to_string(a.id) + "-autopilot";
+    if (a.autopilot == "serial") gw["serial"]["device"] = ap;
+    if (a.autopilot == "can") gw["can"]["socket_path"] = ap;
+    if (a.autopilot == "udp") gw["udp"]["remote"] = "@endpoints";  // filled in after the sim starts
+    YAML::Node pl = n["planner"];
+    pl["vehicle_id"] = a.id;
+    pl["order"] = settings_.order;
+    for (const auto& [p, id] : prio) pl["priority"].push_back(id);
+    pl["comm"] = settings_.comm;
+    pl["airframe"] = a.airframe.name;
+    pl["altitude_m"] = a.altitude_m;
+    pl["base"].push_back(scenario_.base.x());
+    pl["base"].push_back(scenario_.base.y());
+    pl["base"].push_back(scenario_.base.z());
+    pl["rssi_sigma_db"] = scenario_.sigma_db;
+    pl["budget_s"] = settings_.planner_budget_s;
+    pl["ga"]["max_evaluations"] = settings_.planner_evaluations;
+    pl["ga"]["seed"] = f_.seed;
+    n["linkmon"]["vehicle_id"] = a.id;
+    nodes_[a.id].config = write("node-" + std::to_string(a.id), n);
+  }
+  {
+    YAML::Node n = CommonConfig(kSimNodeId, sim_node_.ip);
+    n["clock"] = "system";
+    sim_node_.config = write("sim", n);
+  }
+}
+
+std::vector<std::string> Mission::Prefix(uint32_t node) const {
+  if (!mesh_) return {};
+  return node == kSimNodeId ? mesh_->Exec(netns::kSimNode) : mesh_->Exec(node);
+}
+
+void Mission::Start(const std::string& name, std::vector<std::string> argv, uint32_t node_id,
+                    bool wait_ready) {
+  auto listener = std::make_unique<NotifyListener>(run_ + "/notify-" + name + ".sock");
+  ProcessSpec spec;
+  spec.name = name;
+  auto prefix = Prefix(node_id);
+  spec.argv = prefix;
+  spec.argv.insert(spec.argv.end(), argv.begin(), argv.end());
+  spec.env["NOTIFY_SOCKET"] = listener->path();
+  spec.env["MESHSENSE_QOS_FILE"] = dds::DefaultProfilesFile();
+  sup_->Start(spec);
+  if (wait_ready && !listener->WaitFor("READY=1", settings_.startup_timeout_s))
+    throw std::runtime_error(name + " did not report READY within " +
+                             std::to_string(settings_.startup_timeout_s) + " s (see " + logs_ +
+                             "/" + name + ".log)");
+  notify_[name] = std::move(listener);
+}
+
+void Mission::StartSim() {
+  // Epoch-aligned start, a little in the future so every service is up before planning starts.
+  start_ns_ = (WallNowNs() / 5'000'000'000LL + 1) * 5'000'000'000LL;
+  const double drain_sim = settings_.drain_margin_sim_s + settings_.drain_max_wall_s * f_.speed;
+  std::vector<std::string> argv = {Bin("meshsense-sim"),
+                                   "--config",
+                                   sim_node_.config,
+                                   "--node-id",
+                                   std::to_string(kSimNodeId),
+                                   "--scenario",
+                                   fs::absolute(f_.scenario).string(),
+                                   "--speed",
+                                   std::to_string(f_.speed),
+                                   "--run-dir",
+                                   run_,
+                                   "--start-ns",
+                                   std::to_string(start_ns_),
+                                   "--duration",
+                                   std::to_string(duration_s_ + drain_sim),
+                                   "--receivers-off-after",
+                                   std::to_string(duration_s_)};
+  if (f_.seed_given) argv.insert(argv.end(), {"--seed", std::to_string(f_.seed)});
+  Start("sim", argv, kSimNodeId, true);
+  std::ifstream in(run_ + "/endpoints.json");
+  if (!in) throw std::runtime_error("the simulator wrote no " + run_ + "/endpoints.json");
+  in >> endpoints_;
+}
+
+void Mission::StartNodes() {
+  // UDP autopilots: the sim chose the ports; patch the gateways' configs.
+  for (const auto& a : scenario_.aircraft) {
+    if (a.autopilot != "udp") continue;
+    std::string remote;
+    for (const auto& e : endpoints_["aircraft"])
+      if (e.value("id", 0u) == a.id)
+        remote = e.value("udp_remote", e.value("autopilot_udp", std::string()));
+    YAML::Node n = YAML::LoadFile(nodes_[a.id].config);
+    n["gateway"]["udp"]["remote"] = remote;
+    YAML::Emitter em;
+    em << n;
+    std::ofstream(nodes_[a.id].config) << em.c_str() << "\n";
+  }
+  auto svc = [&](uint32_t node, const std::string& service) {
+    Start((node == 0 ? std::string("ground") : "aircraft-" + std::to_string(node)) + "-" + service,
+          {Bin("meshsense-" + service), "--config", nodes_[node].config, "--node-id",
+           std::to_string(node)},
+          node, true);
+  };
+  svc(0, "fusion");
+  svc(0, "linkmon");
+  for (const auto& a : scenario_.aircraft) {
+    svc(a.id, "gateway");
+    svc(a.id, "ingest");
+    svc(a.id, "planner");
+    svc(a.id, "linkmon");
+  }
+}
+
+void Mission::UpdateMesh(bool perfect) {
+  if (!mesh_) return;
+  std::map<std::pair<uint32_t, uint32_t>, double> drops;
+  if (!perfect) {
+    std::vector<mesh::MeshPosition> pos = {{0, scenario_.base}};
+    const auto latest = obs_->LatestPositions();
+    for (const auto& a : scenario_.aircraft) {
+      auto it = latest.find(a.id);
+      pos.push_back(
+          {a.id, it != latest.end() ? it->second : Eigen::Vector3d(a.x_m, a.y_m, a.altitude_m)});
+    }
+    drops = mesh::PairDrops(pos, scenario_.link, settings_.comm == "multihop");
+    if (settings_.comm == "perfect") drops.clear();
+  }
+  if (partitioned_ != 0) {
+    for (const auto& [a, na] : nodes_)
+      if (a != partitioned_) {
+        drops[{a, partitioned_}] = 1.0;
+        drops[{partitioned_, a}] = 1.0;
+      }
+  }
+  try {
+    mesh_->SetDrops(drops);
+  } catch (const std::exception& e) {
+    spdlog::warn("mesh update failed: {}", e.what());
+  }
+  json d = {{"t", static_cast<double>(obs_->sim_now_ns() - start_ns_) * 1e-9}};
+  for (const auto& a : scenario_.aircraft) {
+    auto it = drops.find({a.id, 0});
+    d["beta"][std::to_string(a.id)] = 1.0 - (it == drops.end() ? 0.0 : it->second);
+  }
+  drops_log_.push_back(d);
+}
+
+bool Mission::Drained() const {
+  uint64_t produced = 0;
+  for (const auto& a : scenario_.aircraft)
+    produced += obs_->Counter(a.id, "ingest", "measurements");
+  const uint64_t held = obs_->Counter(0, "fusion", "held");
+  return produced > 0 && held >= produced;
+}
+
+void Mission::Progress(bool final_line) {
+  const double t = static_cast<double>(obs_->sim_now_ns() - start_ns_) * 1e-9;
+  std::ostringstream os;
+  os << "mission t=" << std::lround(std::max(0.0, t)) << "/" << std::lround(duration_s_) << " s";
+  const auto est = obs_->Estimates();
+  for (const auto& e : scenario_.emitters) {
+    auto it = est.find(e.id);
+    if (it == est.end() || it->second.empty()) {
+      os << " | emitter " << e.id << ": no estimate";
+      continue;
+    }
+    const auto& s = it->second.back();
+    os << " | emitter " << e.id << ": "
+       << std::lround(std::hypot(s.mean[0] - e.x_m, s.mean[1] - e.y_m)) << " m ("
+       << (s.batch ? "batch" : "ukf") << ", " << s.measurements << ")";
+  }
+  const uint64_t fused_live = obs_->Counter(0, "fusion", "fused_live");
+  for (const auto& a : scenario_.aircraft) {
+    const uint64_t m = obs_->Counter(a.id, "ingest", "measurements");
+    const uint64_t live = obs_->Counter(0, "fusion", "v" + std::to_string(a.id) + "_live");
+    os << " | aircraft " << a.id << ": " << m << " taken";
+    if (m > 0 && live > 0)
+      os << ", " << std::lround(100.0 * static_cast<double>(live) / static_cast<double>(m))
+         << "% live";
+  }
+  os << " | fused " << obs_->Counter(0, "fusion", "held") << " (" << fused_live << " live)";
+  if (sup_->restarts() > 0) os << " | restarts " << sup_->restarts();
+  std::fprintf(stderr, "%s%s\n", os.str().c_str(), final_line ? " [end]" : "");
+}
+
+int Mission::Run() {
+  started_wall_ = MonotonicS();
+  Prepare();
+  sup_->on_exit = [](const std::string& name, int code) {
+    if (code != 0) spdlog::warn("{} exited with status {}", name, code);
+  };
+  std::fprintf(
+      stderr,
+      "mission: %s, %zu aircraft, %zu emitters, %s mesh, %.0fx, %.0f s of sim time, out %s\n",
+      scenario_.name.c_str(), scenario_.aircraft.size(), scenario_.emitters.size(), f_.mesh.c_str(),
+      f_.speed, duration_s_, out_.c_str());
+  {
+    dds::DdsOptions o;
+    o.domain_id = domain_;
+    o.node_id = kMonitorNodeId;
+    o.name = "meshsense-mission";
+    if (mesh_) {
+      o.shm = false;
+      o.interfaces = {sim_node_.ip};
+      for (const auto& [id, n] : nodes_) o.peers.push_back(n.ip);
+      o.peers.push_back(sim_node_.ip);
+      o.max_initial_peers = 8;
+    }
+    if (settings_.security) {
+      const std::string me = pki_ + "/node-" + std::to_string(kMonitorNodeId);
+      o.security_ca = pki_ + "/ca.pem";
+      o.security_cert = me + "/cert.pem";
+      o.security_key = me + "/key.pem";
+      o.security_governance = pki_ + "/governance.p7s";
+      o.security_permissions = me + "/permissions.p7s";
+      o.security_crl = pki_ + "/crl.pem";
+    }
+    participant_ = std::make_unique<dds::Participant>(o);
+    obs_ = std::make_unique<Observer>(*participant_);
+  }
+  StartSim();
+  StartNodes();
+  std::fprintf(stderr, "mission: %d processes up in %.1f s\n", sup_->started(),
+               MonotonicS() - started_wall_);
+
+  std::mt19937_64 rng(f_.seed * 7919 + 17);
+  double next_progress = MonotonicS();
+  double next_mesh_wall = 0;
+  int64_t next_mesh_sim = 0;
+  double next_fault_sim = 30;
+  const int64_t end_ns = start_ns_ + static_cast<int64_t>(duration_s_ * 1e9);
+  std::string outcome = "completed";
+  while (!g_interrupted.load()) {
+    sup_->Poll();
+    const int64_t now = obs_->sim_now_ns();
+    if (now >= end_ns) break;
+    if (!sup_->Running("sim")) {
+      outcome = "the simulator stopped early";
+      break;
+    }
+    if (now >= next_mesh_sim && MonotonicS() >= next_mesh_wall) {
+      UpdateMesh(false);
+      next_mesh_sim = now + static_cast<int64_t>(settings_.mesh_update_s * 1e9);
+      next_mesh_wall = MonotonicS() + 0.25;
+    }
+    if (f_.soak) {
+      EndPartitionIfDue();
+      const double t = static_cast<double>(now - start_ns_) * 1e-9;
+      if (!f_.faults.empty() && t >= next_fault_sim) {
+        InjectFault(rng);
+        next_fault_sim = t + std::uniform_real_distribution<double>(30.0, 60.0)(rng);
+      }
+    }
+    // Counters once a second of wall time for the report's time series.
+    if (MonotonicS() >= next_progress) {
+      Progress(false);
+      json c = {{"t", static_cast<double>(now - start_ns_) * 1e-9}};
+      for (const auto& a : scenario_.aircraft) {
+        const std::string v = std::to_string(a.id);
+        c["taken"][v] = obs_->Counter(a.id, "ingest", "measurements");
+        c["live"][v] = obs_->Counter(0, "fusion", "v" + v + "_live");
+      }
+      counters_log_.push_back(c);
+      next_progress = MonotonicS() + 2.0;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));  // the launcher's polling period
+  }
+  // Drain: the aircraft are back in range (links perfect), receivers are off; backfill completes.
+  partitioned_ = 0;
+  UpdateMesh(true);
+  const double drain_start = MonotonicS();
+  if (!g_interrupted.load()) {
+    std::fprintf(stderr, "mission: flight over, draining (links restored, waiting for backfill)\n");
+    while (!g_interrupted.load() && MonotonicS() - drain_start < settings_.drain_max_wall_s) {
+      sup_->Poll();
+      if (Drained()) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    // One more batch period so the final batch estimate includes the backfilled measurements.
+    const int64_t settle_until = obs_->sim_now_ns() + 10'000'000'000LL;
+    const double wall_cap = MonotonicS() + 20;
+    while (obs_->sim_now_ns() < settle_until && MonotonicS() < wall_cap) {
+      sup_->Poll();
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+  Progress(true);
+  if (g_interrupted.load()) outcome = "interrupted";
+  WriteReport(outcome);
+  const int killed = sup_->StopAll(5.0);
+  if (killed > 0) spdlog::warn("{} processes had to be killed", killed);
+  obs_.reset();
+  participant_.reset();
+  std::fprintf(
+      stderr,
+      "mission: report in %s/report.json, pictures %s/{mission,errors,links}.png, logs %s\n",
+      out_.c_str(), out_.c_str(), logs_.c_str());
+  return outcome == "completed" ? 0 : 1;
+}
+
+void Mission::EndPartitionIfDue() {
+  if (partitioned_ != 0 && obs_->sim_now_ns() >= partition_end_ns_) {
+    fault_log_.push_back({{"t", static_cast<double>(obs_->sim_now_ns() - start_ns_) * 1e-9},
+                          {"fault", "partition_end"},
+                          {"node", partitioned_}});
+    partitioned_ = 0;
+    UpdateMesh(false);
+  }
+}
+
+void Mission::InjectFault(std::mt19937_64& rng) {
+  const double t = static_cast<double>(obs_->sim_now_ns() - start_ns_) * 1e-9;
+  const std::string kind =
+      f_.faults[std::uniform_int_distribution<size_t>(0, f_.faults.size() - 1)(rng)];
+  json entry = {{"t", t}, {"fault", kind}};
+  if (kind == "kill") {
+    auto names = sup_->Names();
+    names.erase(std::remove(names.begin(), names.end(), "sim"), names.end());
+    const std::string victim =
+        names[std::uniform_int_distribution<size_t>(0, names.size() - 1)(rng)];
+    sup_->Kill(victim, SIGKILL);
+    entry["process"] = victim;
+  } else if (kind == "partition" && mesh_ && partitioned_ == 0) {
+    std::vector<uint32_t> ids;
+    for (const auto& a : scenario_.aircraft) ids.push_back(a.id);
+    partitioned_ = ids[std::uniform_int_distribution<size_t>(0, ids.size() - 1)(rng)];
+    const double len = std::uniform_real_distribution<double>(20.0, 40.0)(rng);
+    partition_end_ns_ = obs_->sim_now_ns() + static_cast<int64_t>(len * 1e9);
+    UpdateMesh(false);
+    entry["node"] = partitioned_;
+    entry["duration_s"] = len;
+  } else {
+    return;  // e.g. a partition while one is on, or discovery without a discovery server
+  }
+  ++faults_injected_;
+  fault_log_.push_back(entry);
+  spdlog::info("fault at t={:.0f} s: {}", t, entry.dump());
+}
+
+void Mission::WriteReport(const std::string& outcome) {
+  ReportInput in;
+  in.scenario = &scenario_;
+  in.mesh = f_.mesh;
+  in.start_ns = start_ns_;
+  in.duration_s = duration_s_;
+  in.truth = obs_->Truth();
+  in.estimates = obs_->Estimates();
+  in.links = obs_->Links();
+  in.plans = obs_->Plans();
+  in.health = obs_->Health();
+  in.processes = sup_->started();
+  in.restarts = sup_->restarts();
+  in.drops = drops_log_;
+  in.counters = counters_log_;
+  in.outcome = outcome;
+  in.total = [this](uint32_t n, const std::string& svc, const std::string& c) {
+    return obs_->CounterTotal(n, svc, c);
+  };
+  for (const auto& f : fault_log_)
+    if (f.value("fault", "") == "partition")
+      in.partitions.emplace_back(f["t"].get<double>(),
+                                 f["t"].get<double>() + f["duration_s"].get<double>());
+  const json report = BuildReport(in);
+  std::ofstream(out_ + "/report.json") << report.dump(2) << "\n";
+  std::ofstream(out_ + "/timeseries.json") << BuildTimeSeries(in).dump() << "\n";
+  if (f_.soak) {
+    json soak = BuildSoakReport(in, faults_injected_, fault_log_,
+                                obs_->Memory(start_ns_ + 60'000'000'000LL));
+    std::ofstream(out_ + "/soak.json") << soak.dump(2) << "\n";
+  }
+  const auto r = netns::RunCommand({"python3", PlotScript(), out_});
+  if (r.exit_code != 0) spdlog::warn("pictures failed: {}", r.output);
+}
+
+}  // namespace
+
+int RunMission(const MissionFlags& flags) {
+  signal(SIGINT, [](int) { g_interrupted.store(true); });
+  signal(SIGTERM, [](int) { g_interrupted.store(true); });
+  Mission m(flags);
+  return m.Run();
+}
+
+}  // namespace meshsense::mission

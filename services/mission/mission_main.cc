@@ -1,0 +1,73 @@
+// meshsense-mission: the main job (CONTRACTS.md).
+//   meshsense-mission run  SCENARIO.yaml --out DIR [--speed X] [--mesh netns|ideal] [--seed S]
+//   meshsense-mission soak SCENARIO.yaml --out DIR --duration SECONDS [--faults
+//   kill,partition,discovery] [--seed S]
+
+#include <iostream>
+
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include "common/util/config.h"
+#include "mission.h"
+
+int main(int argc, char** argv) {
+  using meshsense::mission::MissionFlags;
+  CLI::App app{"meshsense simulated missions: every service of every node as its own process",
+               "meshsense-mission"};
+  app.require_subcommand(1);
+  MissionFlags run, soak;
+  soak.soak = true;
+  std::string faults = "kill,partition";
+  auto common = [](CLI::App* c, MissionFlags& f) {
+    c->add_option("scenario", f.scenario, "scenario file (deploy/scenarios/*.yaml)")
+        ->required()
+        ->check(CLI::ExistingFile);
+    c->add_option("--out", f.out, "output directory (report, pictures, logs)")->required();
+    c->add_option("--speed", f.speed, "sim seconds per wall second")->check(CLI::Range(0.1, 100.0));
+    c->add_option("--mesh", f.mesh,
+                  "netns: every node in its own network namespace with emulated links; "
+                  "ideal: all on loopback, perfect links")
+        ->check(CLI::IsMember({"netns", "ideal"}));
+    c->add_option("--seed", f.seed, "seed of the sim's noise and the planners' optimisers");
+    c->add_option("--security", f.security,
+                  "DDS Security: on, off, or as the scenario's mission.security says")
+        ->check(CLI::IsMember({"on", "off", "scenario"}));
+  };
+  auto* r = app.add_subcommand("run", "run one mission and write report.json and pictures");
+  common(r, run);
+  r->add_option("--duration", run.duration_s, "sim seconds of flight (default: the scenario's)");
+  auto* s = app.add_subcommand(
+      "soak", "a long mission with faults injected on a seeded schedule; writes soak.json");
+  common(s, soak);
+  s->add_option("--duration", soak.duration_s, "sim seconds")
+      ->required()
+      ->check(CLI::Range(10.0, 1e6));
+  s->add_option("--faults", faults, "comma-separated: kill, partition, discovery");
+  CLI11_PARSE(app, argc, argv);
+  MissionFlags f = r->parsed() ? run : soak;
+  f.seed_given = (r->parsed() ? r : s)->count("--seed") > 0;
+  if (f.soak) {
+    std::stringstream ss(faults);
+    std::string x;
+    while (std::getline(ss, x, ',')) {
+      if (x.empty()) continue;
+      if (x != "kill" && x != "partition" && x != "discovery") {
+        std::cerr << "meshsense-mission: unknown fault '" << x
+                  << "' (kill, partition, discovery)\n";
+        return 2;
+      }
+      f.faults.push_back(x);
+    }
+  }
+  spdlog::set_pattern("[%H:%M:%S.%e] [mission] [%l] %v");
+  try {
+    return meshsense::mission::RunMission(f);
+  } catch (const meshsense::ConfigError& e) {
+    std::cerr << "meshsense-mission: " << e.what() << std::endl;
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "meshsense-mission: error: " << e.what() << std::endl;
+    return 1;
+  }
+}

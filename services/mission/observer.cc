@@ -1,0 +1,176 @@
+#include "observer.h"
+
+namespace meshsense::mission {
+
+namespace {
+dds::EndpointOptions TruthTopic() {
+  dds::EndpointOptions o;
+  o.topic = "SimTruth";
+  o.profile = "VehicleState";
+  return o;
+}
+}  // namespace
+
+Observer::Observer(dds::Participant& p)
+    : clock_(p),
+      truth_reader_(p, TruthTopic()),
+      estimates_reader_(p),
+      links_reader_(p),
+      plans_reader_(p),
+      health_reader_(p) {
+  clock_.SetListener([this](dds::Reader<msg::SimClock>& r) {
+    msg::SimClock c;
+    while (r.Take(c)) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      sim_ns_ = std::max(sim_ns_, c.sim_ns());
+      running_ = c.running();
+    }
+  });
+  truth_reader_.SetListener([this](dds::Reader<msg::VehicleState>& r) {
+    msg::VehicleState v;
+    while (r.Take(v)) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      truth_[v.vehicle_id()].push_back(
+          {v.stamp_ns(), v.x_m(), v.y_m(), v.z_m(), v.psi_rad(), static_cast<int>(v.mode())});
+    }
+  });
+  estimates_reader_.SetListener([this](dds::Reader<msg::TargetEstimate>& r) {
+    msg::TargetEstimate e;
+    while (r.Take(e)) {
+      EstimateSample s;
+      s.stamp_ns = e.stamp_ns();
+      s.batch = e.estimator() == msg::ESTIMATOR_BATCH;
+      for (int i = 0; i < 4; ++i) s.mean[i] = e.mean()[i];
+      for (int i = 0; i < 16; ++i) s.cov(i / 4, i % 4) = e.covariance()[i];
+      s.measurements = e.measurements();
+      std::lock_guard<std::mutex> lock(mutex_);
+      s.t_ns = sim_ns_;
+      estimates_[e.emitter_id()].push_back(s);
+    }
+  });
+  links_reader_.SetListener([this](dds::Reader<msg::LinkStatus>& r) {
+    msg::LinkStatus l;
+    while (r.Take(l)) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      links_[{l.from_node(), l.to_node()}].push_back({sim_ns_, l.delivery_ratio(), l.distance_m()});
+    }
+  });
+  plans_reader_.SetListener([this](dds::Reader<msg::Plan>& r) {
+    msg::Plan m;
+    while (r.Take(m)) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      plans_[m.vehicle_id()].push_back({sim_ns_, m.epoch(), m.priority(), m.utility(),
+                                        m.planning_time_s(), (m.flags() & 1) != 0});
+    }
+  });
+  health_reader_.SetListener([this](dds::Reader<msg::ServiceHealth>& r) {
+    msg::ServiceHealth h;
+    while (r.Take(h)) {
+      const std::pair<uint32_t, std::string> key{h.node_id(), std::string(h.service().c_str())};
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto& m = health_[key];
+      m.clear();
+      auto& per = by_pid_[key][h.pid()];
+      for (const auto& c : h.counters()) {
+        const std::string name = c.name().c_str();
+        m[name] = c.value();
+        per[name] = c.value();
+      }
+      rss_[key].emplace_back(sim_ns_, h.rss_bytes());
+    }
+  });
+}
+
+Observer::~Observer() {
+  clock_.SetListener(nullptr);
+  truth_reader_.SetListener(nullptr);
+  estimates_reader_.SetListener(nullptr);
+  links_reader_.SetListener(nullptr);
+  plans_reader_.SetListener(nullptr);
+  health_reader_.SetListener(nullptr);
+}
+
+int64_t Observer::sim_now_ns() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return sim_ns_;
+}
+
+bool Observer::sim_running() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return running_;
+}
+
+std::map<uint32_t, std::vector<TruthSample>> Observer::Truth() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return truth_;
+}
+
+std::map<uint32_t, std::vector<EstimateSample>> Observer::Estimates() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return estimates_;
+}
+
+std::map<std::pair<uint32_t, uint32_t>, std::vector<LinkSample>> Observer::Links() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return links_;
+}
+
+std::map<uint32_t, std::vector<PlanSample>> Observer::Plans() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return plans_;
+}
+
+std::map<std::pair<uint32_t, std::string>, std::map<std::string, uint64_t>> Observer::Health()
+    const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return health_;
+}
+
+std::map<std::pair<uint32_t, std::string>, std::pair<uint64_t, uint64_t>> Observer::Memory(
+    int64_t after_ns) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::map<std::pair<uint32_t, std::string>, std::pair<uint64_t, uint64_t>> out;
+  for (const auto& [key, series] : rss_) {
+    uint64_t first = 0, max = 0;
+    for (const auto& [t, rss] : series) {
+      if (t < after_ns) continue;
+      if (first == 0) first = rss;
+      max = std::max(max, rss);
+    }
+    if (first > 0) out[key] = {first, max};
+  }
+  return out;
+}
+
+std::map<uint32_t, Eigen::Vector3d> Observer::LatestPositions() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::map<uint32_t, Eigen::Vector3d> out;
+  for (const auto& [id, series] : truth_)
+    if (!series.empty())
+      out[id] = Eigen::Vector3d(series.back().x, series.back().y, series.back().z);
+  return out;
+}
+
+uint64_t Observer::Counter(uint32_t node, const std::string& service,
+                           const std::string& name) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = health_.find({node, service});
+  if (it == health_.end()) return 0;
+  auto c = it->second.find(name);
+  return c == it->second.end() ? 0 : c->second;
+}
+
+uint64_t Observer::CounterTotal(uint32_t node, const std::string& service,
+                                const std::string& name) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = by_pid_.find({node, service});
+  if (it == by_pid_.end()) return 0;
+  uint64_t total = 0;
+  for (const auto& [pid, counters] : it->second) {
+    auto c = counters.find(name);
+    if (c != counters.end()) total += c->second;
+  }
+  return total;
+}
+
+}  // namespace meshsense::mission

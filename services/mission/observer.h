@@ -1,0 +1,97 @@
+#pragma once
+// The launcher's view of a running mission over DDS: the truth (SimTruth), estimates, plans,
+// health counters and link status, recorded as time series for the report. Listener callbacks
+// only copy samples under a mutex; everything else runs on the launcher's thread.
+
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "common/dds/endpoint.h"
+
+namespace meshsense::mission {
+
+struct TruthSample {
+  int64_t t_ns;
+  double x, y, z, psi;
+  int mode;
+};
+
+struct EstimateSample {
+  int64_t t_ns;  ///< sim time when the launcher received it
+  int64_t stamp_ns;
+  bool batch;
+  Eigen::Vector4d mean;
+  Eigen::Matrix4d cov;
+  uint64_t measurements;
+};
+
+struct LinkSample {
+  int64_t t_ns;
+  double delivery;
+  double distance_m;
+};
+
+struct PlanSample {
+  int64_t t_ns;
+  uint32_t epoch;
+  uint32_t priority;
+  double utility;
+  double planning_time_s;
+  bool extrapolated;
+};
+
+class Observer {
+ public:
+  explicit Observer(dds::Participant& p);
+  ~Observer();
+
+  /// Latest SimClock time seen (0 before the first).
+  int64_t sim_now_ns() const;
+  bool sim_running() const;
+
+  /// Snapshots (copies) of what arrived so far.
+  std::map<uint32_t, std::vector<TruthSample>> Truth() const;
+  std::map<uint32_t, std::vector<EstimateSample>> Estimates() const;
+  std::map<std::pair<uint32_t, uint32_t>, std::vector<LinkSample>> Links() const;  ///< (from, to)
+  std::map<uint32_t, std::vector<PlanSample>> Plans() const;
+  /// Latest counters per (node, service).
+  std::map<std::pair<uint32_t, std::string>, std::map<std::string, uint64_t>> Health() const;
+  /// Largest resident memory seen per (node, service) after `after_ns` of sim time, and the first.
+  std::map<std::pair<uint32_t, std::string>, std::pair<uint64_t, uint64_t>> Memory(
+      int64_t after_ns) const;
+  /// Latest truth position of every aircraft.
+  std::map<uint32_t, Eigen::Vector3d> LatestPositions() const;
+  /// Counter value of the service's current process (0 if absent): for gauges and for counters
+  /// a restart does not reset.
+  uint64_t Counter(uint32_t node, const std::string& service, const std::string& name) const;
+  /// Sum over every process the service has had (a counter that starts at 0 in each process).
+  uint64_t CounterTotal(uint32_t node, const std::string& service, const std::string& name) const;
+
+ private:
+  mutable std::mutex mutex_;
+  int64_t sim_ns_ = 0;
+  bool running_ = false;
+  std::map<uint32_t, std::vector<TruthSample>> truth_;
+  std::map<uint32_t, std::vector<EstimateSample>> estimates_;
+  std::map<std::pair<uint32_t, uint32_t>, std::vector<LinkSample>> links_;
+  std::map<uint32_t, std::vector<PlanSample>> plans_;
+  std::map<std::pair<uint32_t, std::string>, std::map<std::string, uint64_t>> health_;
+  std::map<std::pair<uint32_t, std::string>, std::vector<std::pair<int64_t, uint64_t>>> rss_;
+  std::map<std::pair<uint32_t, std::string>, std::map<uint32_t, std::map<std::string, uint64_t>>>
+      by_pid_;
+
+  dds::Reader<msg::SimClock> clock_;
+  dds::Reader<msg::VehicleState> truth_reader_;
+  dds::Reader<msg::TargetEstimate> estimates_reader_;
+  dds::Reader<msg::LinkStatus> links_reader_;
+  dds::Reader<msg::Plan> plans_reader_;
+  dds::Reader<msg::ServiceHealth> health_reader_;
+};
+
+}  // namespace meshsense::mission

@@ -1,0 +1,296 @@
+#include "report.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
+namespace meshsense::mission {
+
+using json = nlohmann::json;
+
+namespace {
+
+double Seconds(int64_t t_ns, int64_t start_ns) {
+  return static_cast<double>(t_ns - start_ns) * 1e-9;
+}
+
+double PosError(const EstimateSample& s, const sim::EmitterSpec& e) {
+  return std::hypot(s.mean[0] - e.x_m, s.mean[1] - e.y_m);
+}
+
+double PosNees(const EstimateSample& s, const sim::EmitterSpec& e) {
+  const Eigen::Vector2d d(s.mean[0] - e.x_m, s.mean[1] - e.y_m);
+  const Eigen::Matrix2d p = s.cov.topLeftCorner<2, 2>();
+  Eigen::LDLT<Eigen::Matrix2d> ldlt(p);
+  if (ldlt.info() != Eigen::Success || !(p.determinant() > 0)) return -1;
+  return d.dot(ldlt.solve(d));
+}
+
+// 0.5 ln det(P0) / det(P): the information an estimate holds beyond the prior [nats].
+double Information(const Eigen::Matrix4d& p) {
+  const double a = PriorCovariance().determinant(), b = p.determinant();
+  if (!(a > 0) || !(b > 0)) return 0;
+  return 0.5 * std::log(a / b);
+}
+
+bool InPartition(const ReportInput& in, double t) {
+  for (const auto& [a, b] : in.partitions)
+    if (t >= a && t < b + 10.0) return true;  // and 10 s to recover after it
+  return false;
+}
+
+uint64_t Total(const ReportInput& in, uint32_t node, const std::string& svc,
+               const std::string& name) {
+  return in.total ? in.total(node, svc, name) : 0;
+}
+
+uint64_t Current(const ReportInput& in, uint32_t node, const std::string& svc,
+                 const std::string& name) {
+  auto it = in.health.find({node, svc});
+  if (it == in.health.end()) return 0;
+  auto c = it->second.find(name);
+  return c == it->second.end() ? 0 : c->second;
+}
+
+}  // namespace
+
+Eigen::Matrix4d PriorCovariance() { return Eigen::Vector4d(2e4, 2e4, 1e-7, 2e-4).asDiagonal(); }
+
+json BuildReport(const ReportInput& in) {
+  const auto& sc = *in.scenario;
+  const int64_t end_ns = in.start_ns + static_cast<int64_t>(in.duration_s * 1e9);
+  json r;
+  r["scenario"] = sc.name;
+  r["duration_s"] = in.duration_s;
+  r["mesh"] = in.mesh;
+  r["outcome"] = in.outcome;
+  double mi_live = 0, mi_total = 0;
+  r["emitters"] = json::array();
+  for (const auto& e : sc.emitters) {
+    json je = {{"id", e.id}, {"truth", {e.x_m, e.y_m}}};
+    auto it = in.estimates.find(e.id);
+    if (it == in.estimates.end() || it->second.empty()) {
+      je["final_error_m"] = -1;
+      je["rms_error_m"] = -1;
+      je["final_nees"] = -1;
+      je["estimate"] = nullptr;
+      r["emitters"].push_back(je);
+      continue;
+    }
+    const auto& series = it->second;
+    // The live estimate at the end of the flight (what reached the base in time), and the best
+    // estimate at the end (the batch smoother over every measurement, backfill included).
+    const EstimateSample* live_end = nullptr;
+    const EstimateSample* final = nullptr;
+    const EstimateSample* final_ukf = nullptr;
+    for (const auto& s : series) {
+      if (!s.batch && s.t_ns <= end_ns) live_end = &s;
+      if (s.batch) final = &s;
+      if (!s.batch) final_ukf = &s;
+    }
+    if (!final) final = final_ukf;
+    // RMS of the live estimate's position error, once a second of the flight from the first
+    // estimate.
+    double se = 0;
+    int n = 0;
+    size_t k = 0;
+    const EstimateSample* cur = nullptr;
+    for (int64_t t = in.start_ns; t <= end_ns; t += 1'000'000'000) {
+      while (k < series.size() && series[k].t_ns <= t) {
+        if (!series[k].batch) cur = &series[k];
+        ++k;
+      }
+      if (!cur) continue;
+      const double err = PosError(*cur, e);
+      se += err * err;
+      ++n;
+    }
+    je["final_error_m"] = PosError(*final, e);
+    je["final_estimator"] = final->batch ? "batch" : "ukf";
+    je["final_nees"] = PosNees(*final, e);
+    je["rms_error_m"] = n > 0 ? std::sqrt(se / n) : -1;
+    je["measurements"] = final->measurements;
+    je["estimate"] = {final->mean[0], final->mean[1], final->mean[2], final->mean[3]};
+    je["two_sigma_m"] = 2.0 * std::sqrt(final->cov(0, 0) + final->cov(1, 1));
+    if (live_end) {
+      je["final_error_live_m"] = PosError(*live_end, e);
+      je["final_nees_live"] = PosNees(*live_end, e);
+      mi_live += Information(live_end->cov);
+    }
+    mi_total += Information(final->cov);
+    r["emitters"].push_back(je);
+  }
+  // Mutual information that reached the base during the flight (live UKF), and with every
+  // measurement once backfill completed.
+  r["mutual_information"] = mi_live;
+  r["mutual_information_total"] = mi_total;
+
+  uint64_t produced = 0;
+  r["vehicles"] = json::array();
+  for (const auto& a : sc.aircraft) {
+    const std::string v = std::to_string(a.id);
+    // Per-vehicle sequence numbers are gap-free from 1: the journal's last seq is what was taken,
+    // across ingest restarts.
+    const uint64_t taken = std::max(Current(in, a.id, "ingest", "last_seq"),
+                                    Current(in, a.id, "ingest", "measurements"));
+    const uint64_t live = Current(in, 0, "fusion", "v" + v + "_live");
+    const uint64_t held = Current(in, 0, "fusion", "v" + v + "_held");
+    produced += taken;
+    json jv = {{"id", a.id},
+               {"measurements_taken", taken},
+               {"delivered_live", live},
+               {"delivered_total", held},
+               {"delivery_ratio",
+                taken > 0 ? static_cast<double>(live) / static_cast<double>(taken) : 0.0}};
+    // Relay behaviour: the best route's hop count while the vehicle was far from the base is not
+    // observed directly; the planners' utilities and the link status are in timeseries.json.
+    auto lk = in.links.find({a.id, 0});
+    if (lk != in.links.end() && !lk->second.empty()) {
+      double sum = 0;
+      for (const auto& s : lk->second) sum += s.delivery;
+      jv["heartbeat_delivery_to_base"] = sum / static_cast<double>(lk->second.size());
+    }
+    auto pl = in.plans.find(a.id);
+    if (pl != in.plans.end() && !pl->second.empty()) {
+      std::vector<double> t;
+      for (const auto& p : pl->second) t.push_back(p.planning_time_s * 1e3);
+      std::sort(t.begin(), t.end());
+      jv["plans"] = pl->second.size();
+      jv["planning_ms_p50"] = t[t.size() / 2];
+      jv["planning_ms_p99"] =
+          t[std::min(t.size() - 1, static_cast<size_t>(0.99 * static_cast<double>(t.size())))];
+    }
+    r["vehicles"].push_back(jv);
+  }
+  const uint64_t fused = Current(in, 0, "fusion", "held");
+  r["measurements"] = {{"produced", produced},
+                       {"fused", fused},
+                       {"lost", produced > fused ? produced - fused : 0},
+                       {"fused_live", Current(in, 0, "fusion", "fused_live")},
+                       {"duplicates_dropped", Total(in, 0, "fusion", "duplicates")}};
+  r["services"] = {{"processes", in.processes}, {"restarts", in.restarts}};
+  return r;
+}
+
+json BuildTimeSeries(const ReportInput& in) {
+  const auto& sc = *in.scenario;
+  json t;
+  t["scenario"] = sc.name;
+  t["duration_s"] = in.duration_s;
+  t["base"] = {sc.base.x(), sc.base.y()};
+  for (const auto& e : sc.emitters)
+    t["emitters"].push_back({{"id", e.id}, {"x", e.x_m}, {"y", e.y_m}});
+  for (const auto& [id, series] : in.truth) {
+    json x = json::array(), y = json::array(), ts = json::array();
+    int64_t next = 0;
+    for (const auto& s : series) {
+      if (s.t_ns < next) continue;
+      next = s.t_ns + 1'000'000'000;
+      ts.push_back(Seconds(s.t_ns, in.start_ns));
+      x.push_back(s.x);
+      y.push_back(s.y);
+    }
+    t["trajectories"][std::to_string(id)] = {{"t", ts}, {"x", x}, {"y", y}};
+  }
+  for (const auto& e : sc.emitters) {
+    auto it = in.estimates.find(e.id);
+    if (it == in.estimates.end()) continue;
+    json ukf = json::array(), batch = json::array();
+    int64_t next = 0;
+    for (const auto& s : it->second) {
+      json p = {{"t", Seconds(s.t_ns, in.start_ns)},
+                {"x", s.mean[0]},
+                {"y", s.mean[1]},
+                {"err", PosError(s, e)},
+                {"bound", 2.0 * std::sqrt(std::max(0.0, s.cov(0, 0) + s.cov(1, 1)))},
+                {"cov", {s.cov(0, 0), s.cov(0, 1), s.cov(1, 1)}},
+                {"n", s.measurements}};
+      if (s.batch) {
+        batch.push_back(p);
+      } else if (s.t_ns >= next) {
+        next = s.t_ns + 1'000'000'000;
+        ukf.push_back(p);
+      }
+    }
+    t["estimates"][std::to_string(e.id)] = {{"ukf", ukf}, {"batch", batch}};
+  }
+  t["drops"] = in.drops;
+  t["counters"] = in.counters;
+  for (const auto& [key, series] : in.links) {
+    if (key.second != 0) continue;
+    json s = json::array();
+    for (const auto& l : series) s.push_back({Seconds(l.t_ns, in.start_ns), l.delivery});
+    t["link_status"][std::to_string(key.first)] = s;
+  }
+  return t;
+}
+
+json BuildSoakReport(
+    const ReportInput& in, int faults_injected, const std::vector<json>& faults,
+    const std::map<std::pair<uint32_t, std::string>, std::pair<uint64_t, uint64_t>>& memory) {
+  json base = BuildReport(in);
+  json s;
+  s["duration_s"] = in.duration_s;
+  s["faults_injected"] = faults_injected;
+  s["faults"] = faults;
+  s["restarts"] = in.restarts;
+  s["measurements"] = {{"produced", base["measurements"]["produced"]},
+                       {"fused", base["measurements"]["fused"]},
+                       {"lost", base["measurements"]["lost"]}};
+  // Longest time any emitter went without a new estimate outside partitions (and their recovery).
+  double max_gap = 0;
+  const double end = in.duration_s;
+  for (const auto& e : in.scenario->emitters) {
+    auto it = in.estimates.find(e.id);
+    if (it == in.estimates.end() || it->second.empty()) continue;
+    double prev = -1;
+    for (const auto& x : it->second) {
+      const double t = Seconds(x.t_ns, in.start_ns);
+      if (t > end) break;
+      if (prev >= 0 && !InPartition(in, prev) && !InPartition(in, t))
+        max_gap = std::max(max_gap, t - prev);
+      prev = t;
+    }
+    if (prev >= 0 && !InPartition(in, prev)) max_gap = std::max(max_gap, end - prev);
+  }
+  s["max_estimate_gap_s"] = max_gap;
+  uint64_t failsafe = 0, rejected = 0;
+  for (const auto& a : in.scenario->aircraft)
+    failsafe += Total(in, a.id, "gateway", "loiter_commands");
+  for (const auto& [key, counters] : in.health)
+    for (const auto& [name, v] : counters)
+      if (name.rfind("rejected", 0) == 0 || name.rfind("rx_", 0) == 0)
+        rejected += (name == "rx_ok" || name == "rx_lines") ? 0 : v;
+  s["failsafe_engagements"] = failsafe;
+  s["rejected_inputs"] = rejected;
+  json mem = json::object();
+  bool within = true;
+  for (const auto& [key, v] : memory) {
+    const double growth =
+        v.first > 0 ? static_cast<double>(v.second) / static_cast<double>(v.first) - 1.0 : 0.0;
+    mem[std::to_string(key.first) + "-" + key.second] = {
+        {"after_warmup", v.first}, {"max", v.second}, {"growth", growth}};
+    if (growth > 0.10) within = false;
+  }
+  s["memory"] = mem;
+  s["memory_within_10pct"] = within;
+  s["outcome"] = in.outcome;
+  return s;
+}
+
+std::string PlotScript() {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  for (const fs::path& p : {exe.parent_path() / "../share/meshsense/mission/plots.py",
+                            exe.parent_path() / "../../deploy/mission/plots.py"})
+    if (fs::exists(p, ec)) return fs::weakly_canonical(p, ec).string();
+  return std::string(MESHSENSE_SOURCE_DIR) + "/deploy/mission/plots.py";
+}
+
+}  // namespace meshsense::mission

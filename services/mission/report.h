@@ -1,0 +1,50 @@
+#pragma once
+// The mission report (CONTRACTS.md's report.json and soak.json keys) and the time series the
+// pictures are drawn from, computed from what the launcher observed.
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "observer.h"
+#include "services/sim/scenario.h"
+
+namespace meshsense::mission {
+
+struct ReportInput {
+  const sim::Scenario* scenario = nullptr;
+  std::string mesh;
+  int64_t start_ns = 0;
+  double duration_s = 0;  ///< of flight (sim seconds)
+  std::map<uint32_t, std::vector<TruthSample>> truth;
+  std::map<uint32_t, std::vector<EstimateSample>> estimates;
+  std::map<std::pair<uint32_t, uint32_t>, std::vector<LinkSample>> links;
+  std::map<uint32_t, std::vector<PlanSample>> plans;
+  std::map<std::pair<uint32_t, std::string>, std::map<std::string, uint64_t>> health;
+  std::function<uint64_t(uint32_t, const std::string&, const std::string&)>
+      total;  ///< CounterTotal
+  int processes = 0;
+  int restarts = 0;
+  std::vector<nlohmann::json> drops;                  ///< {t, beta: {vehicle: p}}
+  std::vector<nlohmann::json> counters;               ///< {t, taken: {v: n}, live: {v: n}}
+  std::vector<std::pair<double, double>> partitions;  ///< [start, end) in flight seconds
+  std::string outcome;
+};
+
+/// The initial covariance the fusion center starts from (MODELS.md eq. 5.2).
+Eigen::Matrix4d PriorCovariance();
+
+nlohmann::json BuildReport(const ReportInput& in);
+nlohmann::json BuildTimeSeries(const ReportInput& in);
+nlohmann::json BuildSoakReport(
+    const ReportInput& in, int faults_injected, const std::vector<nlohmann::json>& faults,
+    const std::map<std::pair<uint32_t, std::string>, std::pair<uint64_t, uint64_t>>& memory);
+/// The Python script that draws mission.png, errors.png and links.png from DIR/timeseries.json.
+std::string PlotScript();
+
+}  // namespace meshsense::mission

@@ -1,0 +1,70 @@
+#pragma once
+// Starts every service of a mission as its own process and keeps it running as systemd would
+// (Restart=on-failure with backoff), with its output in a log file. Children die with the
+// launcher (PR_SET_PDEATHSIG), so a killed launcher leaks no process.
+
+#include <sys/types.h>
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace meshsense::mission {
+
+struct ProcessSpec {
+  std::string name;               ///< "<node>-<service>", also the log file's name
+  std::vector<std::string> argv;  ///< argv[0] is a path (or found in PATH)
+  std::map<std::string, std::string> env;
+  bool restart = true;  ///< restart when it exits unexpectedly
+};
+
+class Supervisor {
+ public:
+  explicit Supervisor(std::string log_dir);
+  ~Supervisor();  ///< stops everything still running
+
+  /// Starts a process now (throws std::runtime_error if it cannot be started).
+  void Start(const ProcessSpec& spec);
+  /// Reaps exited children and restarts those that should run (backoff 0.5 s doubling to 8 s,
+  /// reset after 30 s of running). Call often.
+  void Poll();
+  /// SIGTERM to every process (in reverse start order), SIGKILL after `grace_s`; waits for all.
+  /// Returns how many had to be killed.
+  int StopAll(double grace_s = 5.0);
+  /// Stops one process by name (SIGTERM, then SIGKILL after grace); it is not restarted.
+  void Stop(const std::string& name, double grace_s = 5.0);
+  /// Sends a signal to a running process (fault injection); an unexpected exit is then restarted.
+  bool Kill(const std::string& name, int sig);
+
+  bool Running(const std::string& name) const;
+  pid_t Pid(const std::string& name) const;
+  int restarts() const { return restarts_; }
+  int started() const { return static_cast<int>(procs_.size()); }
+  std::vector<std::string> Names() const;
+  /// Restarts per process name.
+  std::map<std::string, int> RestartsByName() const;
+  /// Called with (name, exit status) whenever a process exits.
+  std::function<void(const std::string&, int)> on_exit;
+
+ private:
+  struct Proc {
+    ProcessSpec spec;
+    pid_t pid = -1;
+    bool wanted = true;
+    int restarts = 0;
+    double started_s = 0;
+    double restart_at_s = 0;
+    double backoff_s = 0.5;
+  };
+  void Spawn(Proc& p);
+  std::string log_dir_;
+  std::vector<Proc> procs_;
+  int restarts_ = 0;
+};
+
+/// Seconds on the monotonic clock.
+double MonotonicS();
+
+}  // namespace meshsense::mission
