@@ -134,6 +134,7 @@ FilterRunResult RunFilterExperiment(const FilterExperimentConfig& c, uint64_t se
   int64_t batch_failed = 0;
 
   std::vector<Accumulator> acc(nf);
+  double ukf_components = 0, ukf2_components = 0;
   Accumulator bacc;
   double last_t = ms.front().stamp_ns * 1e-9;
   double next_batch = last_t + c.batch_every_s;
@@ -147,6 +148,8 @@ FilterRunResult RunFilterExperiment(const FilterExperimentConfig& c, uint64_t se
       filters[i]->Update(m);
       acc[i].Add(filters[i]->mean(), filters[i]->covariance(), truth);
     }
+    ukf_components += ukf.components();
+    ukf2_components += ukf2.components();
     if (c.run_batch) {
       batch.Add(m);
       if (tk >= next_batch - 1e-9 || k + 1 == ms.size()) {
@@ -169,6 +172,15 @@ FilterRunResult RunFilterExperiment(const FilterExperimentConfig& c, uint64_t se
   }
   if (c.run_batch) {
     out.filters.push_back(Finish("batch", bacc, batch_mean, batch_cov, truth, batch_failed));
+  }
+  for (auto& m : out.filters) {
+    if (m.name == "ukf") {
+      m.final_components = ukf.components();
+      m.mean_components = ukf_components / ms.size();
+    } else if (m.name == "ukf2") {
+      m.final_components = ukf2.components();
+      m.mean_components = ukf2_components / ms.size();
+    }
   }
 
   std::vector<Vec3> sensors;

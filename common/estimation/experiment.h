@@ -57,11 +57,13 @@ struct FilterExperimentConfig {
 /// One filter's numbers in one run. Errors are horizontal position errors [m].
 struct FilterRunMetrics {
   std::string name;
-  double rms_m = 0;       ///< RMS over the flight (every update; the batch at its solves)
-  double final_m = 0;     ///< at the end of the flight
-  double final_nees = 0;  ///< position NEES at the end
-  double mean_nees = 0;   ///< position NEES averaged over the flight
-  int64_t failed = 0;     ///< updates (or solves) that returned an error
+  double rms_m = 0;             ///< RMS over the flight (every update; the batch at its solves)
+  double final_m = 0;           ///< at the end of the flight
+  double final_nees = 0;        ///< position NEES at the end
+  double mean_nees = 0;         ///< position NEES averaged over the flight
+  int64_t failed = 0;           ///< updates (or solves) that returned an error
+  double final_components = 0;  ///< Gaussian-sum filters: components at the end (else 0)
+  double mean_components = 0;   ///< Gaussian-sum filters: components per update, averaged
 };
 
 struct FilterRunResult {

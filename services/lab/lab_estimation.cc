@@ -22,7 +22,8 @@ using estimation::FilterExperimentConfig;
 using estimation::FilterRunResult;
 
 struct Aggregate {
-  std::vector<double> rms, final_err, final_nees, mean_nees;
+  std::vector<double> rms, final_err, final_nees, mean_nees, final_components, mean_components;
+  int single_at_end = 0;
   int64_t failed = 0;
 };
 
@@ -43,15 +44,20 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-nlohmann::json RunFilters(const FilterExperimentConfig& cfg, const CommonFlags& flags) {
+struct FiltersFlags {
+  int first_run = 0;  ///< run indices first_run .. first_run + runs - 1 (held-out tuning sets)
+};
+
+nlohmann::json RunFilters(const FilterExperimentConfig& cfg, const FiltersFlags& ff,
+                          const CommonFlags& flags) {
   const std::vector<std::string> names = {"ekf",  "ukf_thesis", "ukf_single", "ukf",
                                           "ukf2", "pf",         "batch"};
   std::vector<Aggregate> agg(names.size());
   std::vector<double> crlb2, init_err;
   int64_t measurements = 0;
   for (int run = 0; run < flags.runs; ++run) {
-    const FilterRunResult r =
-        estimation::RunFilterExperiment(cfg, estimation::DeriveSeed(flags.seed, run));
+    const FilterRunResult r = estimation::RunFilterExperiment(
+        cfg, estimation::DeriveSeed(flags.seed, ff.first_run + run));
     for (const auto& m : r.filters) {
       const size_t i = std::find(names.begin(), names.end(), m.name) - names.begin();
       if (i >= names.size()) continue;
@@ -60,6 +66,9 @@ nlohmann::json RunFilters(const FilterExperimentConfig& cfg, const CommonFlags& 
       agg[i].final_nees.push_back(m.final_nees);
       agg[i].mean_nees.push_back(m.mean_nees);
       agg[i].failed += m.failed;
+      agg[i].final_components.push_back(m.final_components);
+      agg[i].mean_components.push_back(m.mean_components);
+      if (m.final_components == 1) ++agg[i].single_at_end;
     }
     crlb2.push_back(r.crlb_final_m * r.crlb_final_m);
     init_err.push_back(r.initial_error_m);
@@ -81,11 +90,17 @@ nlohmann::json RunFilters(const FilterExperimentConfig& cfg, const CommonFlags& 
         {"anees_flight", Mean(a.mean_nees)},  // NEES averaged over the flight, then runs
         {"failed_updates", a.failed},
     };
+    if (Mean(a.final_components) > 0) {  // Gaussian-sum filters
+      filters[names[i]]["components_final_mean"] = Mean(a.final_components);
+      filters[names[i]]["components_flight_mean"] = Mean(a.mean_components);
+      filters[names[i]]["runs_ending_with_one_component"] = a.single_at_end;
+    }
   }
   const estimation::Interval iv = estimation::AneesInterval(flags.runs);
   nlohmann::json out = {
       {"runs", flags.runs},
       {"seed", flags.seed},
+      {"first_run", ff.first_run},
       {"filters", filters},
       {"crlb_final_m", std::sqrt(Mean(crlb2))},
       {"anees_interval_95", {iv.lo, iv.hi}},
@@ -162,11 +177,12 @@ nlohmann::json RunBatchData(const BatchDataFlags& b, const CommonFlags& flags) {
 
 void RegisterEstimationCommands(CLI::App& app) {
   auto cfg = std::make_shared<FilterExperimentConfig>();
+  auto ff = std::make_shared<FiltersFlags>();
   CLI::App* cmd = AddCommand(
       app, "filters",
       "ch. 5: EKF, UKF (default and thesis preset), 2-state UKF, particle filter and Ceres batch "
       "on simulated flights (one aircraft, 100 m AGL, 18 m/s, waypoint pattern near one emitter)",
-      50, [cfg](const CommonFlags& flags) { return RunFilters(*cfg, flags); });
+      50, [cfg, ff](const CommonFlags& flags) { return RunFilters(*cfg, *ff, flags); });
   cmd->add_option("--sigma", cfg->sigma_db, "true RSSI noise std [dB] (filters keep R = 9 dB^2)")
       ->check(CLI::Range(0.0, 30.0));
   cmd->add_option("--alpha", cfg->alpha, "true path-loss exponent")->check(CLI::Range(1.0, 8.0));
@@ -193,6 +209,12 @@ void RegisterEstimationCommands(CLI::App& app) {
       ->check(CLI::Range(10.0, 10000.0));
   cmd->add_option("--batch-every", cfg->batch_every_s, "re-solve the batch every ... [s]")
       ->check(CLI::Range(0.2, 36000.0));
+  cmd->add_option("--first-run", ff->first_run,
+                  "index of the first run (runs first-run .. first-run + runs - 1 of the seed; "
+                  "the defaults were tuned on runs 1000-1299 of seed 1)")
+      ->check(CLI::Range(0, 1000000000));
+  cmd->add_flag("!--no-pf", cfg->run_pf, "skip the particle filter");
+  cmd->add_flag("!--no-batch", cfg->run_batch, "skip the batch smoother");
 
   auto bd = std::make_shared<BatchDataFlags>();
   CLI::App* data =
