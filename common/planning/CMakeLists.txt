@@ -19,3 +19,13 @@ meshsense_test(planning_test
   SOURCES test/utility_test.cc test/full_mi_test.cc test/ga_test.cc test/planner_test.cc
   DEPS meshsense::planning
   LABELS unit)
+
+meshsense_test(planning_json_test
+  SOURCES test/scenario_json_test.cc
+  DEPS meshsense::planning_json
+  LABELS unit)
+
+meshsense_test(planning_sim_test
+  SOURCES test/closed_loop_test.cc
+  DEPS meshsense::planning_sim
+  LABELS unit)

@@ -116,4 +116,23 @@ Scenario RelayChainScenario(uint64_t seed, int steps) {
   return s;
 }
 
+Scenario OptimizerScenario(uint64_t seed, std::vector<double>* fixed) {
+  Rng rng(Rng::Derive(seed, 34));
+  Scenario s;
+  s.comm = Comm::kMultihop;
+  s.steps = 10;
+  s.dt_s = 1.0;
+  s.measurements_per_step = 5;
+  for (int n = 0; n < 2; ++n) {
+    const double r = rng.Uniform(200, 700), a = rng.Uniform(-M_PI, M_PI);
+    s.vehicles.push_back(Aircraft(n, r * std::cos(a), r * std::sin(a), rng.Uniform(-M_PI, M_PI)));
+  }
+  for (int j = 0; j < 3; ++j)
+    s.targets.push_back(ThesisEmitter(Vec4(rng.Uniform(-900, 900), rng.Uniform(-900, 900),
+                                           models::kKappaTruth, models::kAlphaTruth)));
+  fixed->assign(s.steps, 0.0);
+  for (double& u : *fixed) u = rng.Uniform(-1, 1) * s.vehicles[0].omega_max_rps;
+  return s;
+}
+
 }  // namespace meshsense::planning

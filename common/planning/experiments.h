@@ -42,4 +42,9 @@ Scenario HierarchyScenario(uint64_t seed, Comm comm, int steps = 60);
 /// the base), multi-hop communication.
 Scenario RelayChainScenario(uint64_t seed, int steps = 10);
 
+/// The optimiser comparison's problem: the second vehicle's plan in a two-aircraft multi-hop epoch
+/// (10 steps of 1 s, 5 measurements per step) over 3 RSSI emitters with the thesis's P0, the
+/// first vehicle flying the random plan `*fixed` (both vehicles 200-700 m from the base).
+Scenario OptimizerScenario(uint64_t seed, std::vector<double>* fixed);
+
 }  // namespace meshsense::planning

@@ -36,9 +36,12 @@ struct GaOptions {
   /// Used by the planners (planner.h), not by MaximiseGa: also seed with pursuit trajectories
   /// towards the targets, the base and the other vehicles (GuidanceSeeds).
   bool guidance_seeds = true;
+  /// Used by the planners: the largest share of the budget the pursuit-primitive search may use;
+  /// < 0: by horizon, clamp(steps / 150, 0.1, 1/3) (long horizons have more switch times to try).
+  double primitive_fraction = -1.0;
   /// Used by the planners: the share of the budget spent polishing the GA's best plan with
   /// LocalAscent at full time resolution.
-  double polish_fraction = 0.3;
+  double polish_fraction = 0.5;
   /// Used by the planners when the scenario has a listening radius: the objective is
   /// J - approach_weight * (distance [km] from the vehicle's last planned position to the nearest
   /// target estimate), a tie-break that makes a vehicle with nothing in earshot head for the

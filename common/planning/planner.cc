@@ -139,12 +139,12 @@ std::vector<Scored> PursuitSearch(const Scenario& s, int n, const Aims& aims, in
   return all;
 }
 
-// Optimises vehicle n (slot `slot` of ev) given the others' cached plans: the thesis's seeds
-// (`first`, if given, ahead of them), then with ga.guidance_seeds a pursuit-primitive search on
-// up to a third of the budget whose best plans seed the GA.
-GaResult OptimiseVehicle(const Scenario& s, UtilityEvaluator* ev, int slot, int n,
-                         const GaOptions& ga, const std::vector<double>* first,
-                         const std::vector<double>* prev, int shift) {
+}  // namespace
+
+GaResult OptimiseSlot(const Scenario& s, UtilityEvaluator* ev, int slot, const GaOptions& ga,
+                      const std::vector<double>* first, const std::vector<double>* prev,
+                      int shift) {
+  const int n = ev->vehicle(slot);
   const double bound = s.vehicles[n].omega_max_rps;
   std::vector<std::vector<double>> seeds;
   if (first) seeds.push_back(*first);
@@ -174,8 +174,10 @@ GaResult OptimiseVehicle(const Scenario& s, UtilityEvaluator* ev, int slot, int 
     }
     const Aims aims = PursuitAims(s, others);
     const int keep = std::max(1, ga.population / 2);
+    const double share = ga.primitive_fraction >= 0 ? std::clamp(ga.primitive_fraction, 0.0, 0.9)
+                                                    : std::clamp(s.steps / 150.0, 0.1, 1.0 / 3.0);
     for (auto& sc : PursuitSearch(s, n, aims, static_cast<int>(s.targets.size()), f,
-                                  ga.max_evaluations / 3, keep, &used))
+                                  static_cast<int>(share * ga.max_evaluations), keep, &used))
       seeds.push_back(std::move(sc.u));
   }
   const int polish =
@@ -195,8 +197,6 @@ GaResult OptimiseVehicle(const Scenario& s, UtilityEvaluator* ev, int slot, int 
   return g;
 }
 
-}  // namespace
-
 PlanResult PlanHierarchical(const Scenario& s, const std::vector<int>& order, const GaOptions& ga,
                             const Plan* previous, int shift) {
   PlanResult r;
@@ -211,7 +211,7 @@ PlanResult PlanHierarchical(const Scenario& s, const std::vector<int>& order, co
     const std::vector<double>* prev =
         previous && static_cast<int>(previous->size()) > n ? &(*previous)[n] : nullptr;
     GaResult g =
-        OptimiseVehicle(s, &ev, static_cast<int>(i), n, ForVehicle(ga, n, 0), nullptr, prev, shift);
+        OptimiseSlot(s, &ev, static_cast<int>(i), ForVehicle(ga, n, 0), nullptr, prev, shift);
     r.plan[n] = g.u;
     r.evaluations += g.evaluations;
   }
@@ -262,8 +262,7 @@ PlanResult RefineBestResponse(const Scenario& s, const PlanResult& start, int ro
     const double j_round = j;
     for (int n : order) {
       const std::vector<double> current = r.plan[n];
-      GaResult g =
-          OptimiseVehicle(s, &ev, n, n, ForVehicle(ga, n, 1 + round), &current, nullptr, 0);
+      GaResult g = OptimiseSlot(s, &ev, n, ForVehicle(ga, n, 1 + round), &current, nullptr, 0);
       r.evaluations += g.evaluations;
       if (Improves(g.value, j)) {
         r.plan[n] = g.u;
@@ -297,14 +296,82 @@ std::vector<int> OrderFor(const Scenario& s, Ordering o) {
   return order;
 }
 
-PlanResult PlanEpoch(const Scenario& s, const PlannerOptions& o, const Plan* previous, int shift) {
-  PlanResult r = PlanHierarchical(s, OrderFor(s, o.ordering), o.ga, previous, shift);
-  if (o.ordering == Ordering::kAuto && o.refine_rounds > 0 && s.vehicles.size() > 1) {
-    std::vector<int> order = r.order;
-    r = RefineBestResponse(s, r, o.refine_rounds, o.ga, order);
-    r.order = order;
+PlanResult PlanGreedyOrder(const Scenario& s, const GaOptions& ga, const Plan* previous,
+                           int shift) {
+  const int nv = static_cast<int>(s.vehicles.size());
+  PlanResult r;
+  r.plan = StraightPlan(s);
+  std::vector<int> remaining;
+  for (int n = 0; n < nv; ++n) remaining.push_back(n);
+  // Ties (e.g. nobody can deliver yet) go to the vehicle nearest the base.
+  const std::vector<int> by_distance = AutoOrder(s);
+  std::vector<int> rank(nv);
+  for (int i = 0; i < nv; ++i) rank[by_distance[i]] = i;
+  UtilityEvaluator ev;
+  while (!remaining.empty()) {
+    int best_n = -1;
+    double best_v = -std::numeric_limits<double>::infinity();
+    std::vector<double> best_u;
+    for (int n : remaining) {
+      std::vector<int> listed = r.order;
+      listed.push_back(n);
+      if (!ev.Init(s, listed).empty()) return r;
+      for (size_t k = 0; k < r.order.size(); ++k)
+        ev.SetPlan(static_cast<int>(k), r.plan[r.order[k]].data());
+      const std::vector<double>* prev =
+          previous && static_cast<int>(previous->size()) > n ? &(*previous)[n] : nullptr;
+      GaResult g = OptimiseSlot(s, &ev, static_cast<int>(r.order.size()),
+                                ForVehicle(ga, n, 100 + r.order.size()), nullptr, prev, shift);
+      r.evaluations += g.evaluations;
+      const bool better = g.value > best_v + 1e-12 * std::max(1.0, std::abs(best_v)) ||
+                          (!(g.value < best_v - 1e-12 * std::max(1.0, std::abs(best_v))) &&
+                           best_n >= 0 && rank[n] < rank[best_n]);
+      if (best_n < 0 || better) {
+        best_n = n;
+        best_v = g.value;
+        best_u = g.u;
+      }
+    }
+    r.plan[best_n] = best_u;
+    r.order.push_back(best_n);
+    remaining.erase(std::find(remaining.begin(), remaining.end(), best_n));
   }
+  r.utility = EvaluatePlan(s, r.plan);
   return r;
+}
+
+PlanResult PlanEpoch(const Scenario& s, const PlannerOptions& o, const Plan* previous, int shift) {
+  if (o.ordering != Ordering::kAuto)
+    return PlanHierarchical(s, OrderFor(s, o.ordering), o.ga, previous, shift);
+  const int n = static_cast<int>(s.vehicles.size());
+  const bool refine = o.refine_rounds > 0 && n > 1;
+  auto finish = [&](PlanResult r, const GaOptions& ga) {
+    if (!refine) return r;
+    const std::vector<int> order = r.order;
+    const int before = r.evaluations;
+    r = RefineBestResponse(s, r, o.refine_rounds, ga, order);
+    r.order = order;
+    (void)before;
+    return r;
+  };
+  if (o.greedy_order) return finish(PlanGreedyOrder(s, o.ga, previous, shift), o.ga);
+  // Nearest-first, then (orders_tried > 1) its rotations so that each vehicle leads once; every
+  // pass is refined and the best result kept.
+  const std::vector<int> base = AutoOrder(s);
+  const int tries = std::clamp(o.orders_tried <= 0 ? n : o.orders_tried, 1, std::max(1, n));
+  PlanResult best;
+  int evaluations = 0;
+  for (int k = 0; k < tries; ++k) {
+    std::vector<int> order(n);
+    for (int i = 0; i < n; ++i) order[i] = base[(i + k) % n];
+    GaOptions ga = o.ga;
+    if (k > 0) ga.seed = Rng::Derive(o.ga.seed, 500 + k);
+    PlanResult r = finish(PlanHierarchical(s, order, ga, previous, shift), ga);
+    evaluations += r.evaluations;
+    if (k == 0 || r.utility > best.utility) best = r;
+  }
+  best.evaluations = evaluations;
+  return best;
 }
 
 PlanResult PlanCentralised(const Scenario& s, const std::vector<Plan>& starts,

@@ -25,6 +25,18 @@ struct PlanResult {
   int rounds = 0;  ///< best-response rounds run
 };
 
+class UtilityEvaluator;
+
+/// The per-vehicle optimiser every planner uses: maximises J over the turn rates of slot `slot`
+/// of `ev` (the other slots keep their cached plans) within ga.max_evaluations evaluations.
+/// Seeds: `first` (e.g. the current plan, may be null), then the thesis's (`prev` shifted by
+/// `shift`, straight, hard left, hard right); with ga.guidance_seeds a pursuit-primitive search on
+/// up to a third of the budget (see PlanHierarchical) adds its best plans; the GA runs on the rest
+/// but ga.polish_fraction, which LocalAscent spends polishing the GA's best at full resolution.
+GaResult OptimiseSlot(const Scenario& s, UtilityEvaluator* ev, int slot, const GaOptions& ga,
+                      const std::vector<double>* first = nullptr,
+                      const std::vector<double>* prev = nullptr, int shift = 0);
+
 /// Hierarchical planning: order[0] maximises J of itself alone, order[n] maximises J of
 /// order[0..n] with the plans of order[0..n-1] fixed (routes may relay through any of them), one
 /// pass. `previous` (indexed like s.vehicles, may be null) seeds each GA with the previous plan
@@ -59,7 +71,19 @@ struct PlannerOptions {
   Ordering ordering = Ordering::kGiven;
   /// Best-response rounds after the hierarchical pass (used by kAuto only).
   int refine_rounds = 2;
+  /// kAuto: choose the order greedily (PlanGreedyOrder) rather than nearest-to-base first.
+  bool greedy_order = false;
+  /// kAuto: orders tried, the nearest-first order and then its rotations (each vehicle leads
+  /// once); each pass is refined and the best result kept. 1: nearest-first only; 0: all N.
+  int orders_tried = 1;
 };
+
+/// Hierarchical planning in a greedy order: in each of N rounds every vehicle not yet placed
+/// plans given the plans placed so far, and the one whose plan raises J most is placed (ties to
+/// the vehicle nearest the base). N (N + 1) / 2 vehicle optimisations instead of N; the same
+/// 1/2 bound for direct communication.
+PlanResult PlanGreedyOrder(const Scenario& s, const GaOptions& ga, const Plan* previous = nullptr,
+                           int shift = 0);
 
 /// One planning epoch: hierarchical in the chosen order, refined when the ordering is kAuto.
 PlanResult PlanEpoch(const Scenario& s, const PlannerOptions& o, const Plan* previous = nullptr,

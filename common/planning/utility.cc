@@ -87,11 +87,35 @@ std::string UtilityEvaluator::Init(const Scenario& s, const std::vector<int>& li
 }
 
 void UtilityEvaluator::ComputeRows(int k, const Vec3* pos, Vec4* rows) const {
-  const TargetPrior* targets = s_.targets.data();
   (void)k;
-  for (int j = 0; j < targets_; ++j)
-    for (int t = 0; t < steps_; ++t)
-      rows[j * kMaxSteps + t] = ScaledRow(s_, targets[j], means_[j * kMaxSteps + t], pos[t]);
+  const TargetPrior* targets = s_.targets.data();
+  const double listen2 = s_.listen_radius_m > 0 ? s_.listen_radius_m * s_.listen_radius_m : 0.0;
+  for (int j = 0; j < targets_; ++j) {
+    Vec4* out = rows + j * kMaxSteps;
+    if (targets[j].sensor != Sensor::kRssi) {
+      for (int t = 0; t < steps_; ++t)
+        out[t] = ScaledRow(s_, targets[j], means_[j * kMaxSteps + t], pos[t]);
+      continue;
+    }
+    // RSSI (the hot path): models::RssiJacobian inlined with the constant sqrt(m) / sigma folded
+    // in; the emitter is stationary, so the mean is the same at every step. Tests hold this equal
+    // to ScaledRow.
+    const Vec4& mu = targets[j].mean;
+    const double scale = std::sqrt(s_.measurements_per_step) / s_.rssi_sigma_db;
+    const double k_pos = -10.0 * mu[3] / std::log(10.0) * scale;
+    const double k_log = -10.0 / std::log(10.0) * 0.5 * scale;  // -10 log10(r) = k log(r^2)
+    constexpr double kMin2 = models::kMinRangeM * models::kMinRangeM;
+    for (int t = 0; t < steps_; ++t) {
+      const double dx = mu[0] - pos[t][0], dy = mu[1] - pos[t][1], dz = pos[t][2];
+      const double r2 = std::max(kMin2, dx * dx + dy * dy + dz * dz);
+      if (listen2 > 0 && r2 > listen2) {
+        out[t].setZero();
+        continue;
+      }
+      const double c = k_pos / r2;
+      out[t] = Vec4(c * dx, c * dy, scale, k_log * std::log(r2));
+    }
+  }
 }
 
 void UtilityEvaluator::ComputeFixedLinks() {

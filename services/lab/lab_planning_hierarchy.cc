@@ -1,5 +1,6 @@
 // Chapter 3.3.2 experiments (issue 4): `hierarchy` (hierarchical vs centralised planning,
 // bearings-only, Fig. 3.7) and `ordering` (the relay chain of Fig. 3.8-3.11).
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <mutex>
@@ -21,14 +22,15 @@ using namespace planning;
 
 struct RatioFlags {
   std::string comm = "direct";
-  std::string order = "given";
-  int budget = 5000;  // GA evaluations per vehicle and pass
-  int block = 0;      // steps per gene (0: the command's default)
-  int steps = 0;      // horizon (0: the command's default)
+  std::string order = "auto";  // hierarchy reports auto by default; ordering needs --order
+  int budget = 5000;           // GA evaluations per vehicle and pass
+  int block = 0;               // steps per gene (0: the command's default)
+  int steps = 0;               // horizon (0: the command's default)
   int threads = 1;
   int reference_rounds = 3;
   int reference_joint = 10000;
   double sensor_sigma_m = 5.0;  // hierarchy: bearing sensor position error
+  int orders_tried = 0;         // auto: every vehicle leads once
 };
 
 // Runs f(run) for run = 0..runs-1 on `threads` threads; results land by index, so the output
@@ -79,74 +81,112 @@ nlohmann::json RatioJson(const RatioStats& st) {
   return out;
 }
 
+// Every planner of the comparison on one problem, and the centralised reference seeded with all
+// of them (so the reference, hence each ratio, does not depend on which one --order reports).
+const std::vector<std::string>& PlannerNames() {
+  static const std::vector<std::string> names = {"given", "reverse", "auto"};
+  return names;
+}
+
 struct RunOut {
-  double ratio = 0;
-  double planner = 0;
+  std::vector<double> utility;   // by PlannerNames()
+  std::vector<double> far_hops;  // mean hops of the vehicle farthest down the priority list
   double reference = 0;
-  double seconds = 0;
-  int reference_evaluations = 0;
-  double mean_hops_far = 0;
 };
 
+RunOut ComparePlanners(const Scenario& s, const GaOptions& ga, const RatioFlags& f,
+                       uint64_t reference_seed) {
+  std::vector<PlanResult> plans;
+  plans.push_back(PlanHierarchical(s, OrderFor(s, Ordering::kGiven), ga));
+  plans.push_back(PlanHierarchical(s, OrderFor(s, Ordering::kReverse), ga));
+  PlannerOptions ao;
+  ao.ga = ga;
+  ao.ordering = Ordering::kAuto;
+  ao.orders_tried = f.orders_tried;
+  plans.push_back(PlanEpoch(s, ao));
+  std::vector<Plan> starts;
+  for (const auto& p : plans) starts.push_back(p.plan);
+  const PlanResult c = PlanCentralised(s, starts, ReferenceOptions(ga, f, reference_seed));
+  RunOut o;
+  o.reference = c.utility;
+  for (const auto& p : plans) {
+    o.utility.push_back(p.utility);
+    UtilityDetails d;
+    EvaluatePlan(s, p.plan, &d);
+    double hops = 0;
+    for (int h : d.hops.back()) hops += std::max(h, 0);
+    o.far_hops.push_back(hops / s.steps);
+  }
+  return o;
+}
+
 const char* kReferenceDoc =
-    "best of: the hierarchical plans in the given, reverse and auto orders; best-response "
-    "(block-coordinate) ascent to a fixed point from the best two; a joint GA over all vehicles "
-    "seeded with those; a final best-response polish";
+    "best of: the plans of every planner compared (hierarchical in the given and reverse orders, "
+    "auto); best-response (block-coordinate) ascent to a fixed point from the best "
+    "two; a joint GA over all vehicles seeded with those; a final best-response polish";
+
+int PlannerIndex(const std::string& order) {
+  const auto& names = PlannerNames();
+  const auto it = std::find(names.begin(), names.end(), order);
+  if (it == names.end()) throw std::invalid_argument("--order: given, reverse or auto");
+  return static_cast<int>(it - names.begin());
+}
+
+nlohmann::json Summarise(const std::vector<RunOut>& runs, int chosen) {
+  std::vector<double> jc;
+  for (const auto& r : runs) jc.push_back(r.reference);
+  nlohmann::json planners, out;
+  for (size_t i = 0; i < PlannerNames().size(); ++i) {
+    std::vector<double> ratios, ju, hops;
+    for (const auto& r : runs) {
+      ratios.push_back(r.reference > 0 ? r.utility[i] / r.reference : 1.0);
+      ju.push_back(r.utility[i]);
+      hops.push_back(r.far_hops[i]);
+    }
+    nlohmann::json j = RatioJson(SummariseRatios(ratios));
+    j["median_utility"] = Quantile(ju, 0.5);
+    j["median_hops_last_planner"] = Quantile(hops, 0.5);
+    if (static_cast<int>(i) == chosen) {
+      out = j;
+      out["ratios"] = ratios;
+    }
+    planners[PlannerNames()[i]] = j;
+  }
+  out["order"] = PlannerNames()[chosen];
+  out["planners"] = planners;
+  out["median_utility_centralised"] = Quantile(jc, 0.5);
+  out["reference"] = kReferenceDoc;
+  return out;
+}
 
 nlohmann::json RunHierarchy(const CommonFlags& flags, const RatioFlags& f) {
   Comm comm;
   if (!ParseComm(f.comm, &comm)) throw std::invalid_argument("--comm: perfect, direct or multihop");
+  const int chosen = PlannerIndex(f.order);
   const int steps = f.steps > 0 ? f.steps : 60;
   const int block = f.block > 0 ? f.block : 1;
   const auto t0 = std::chrono::steady_clock::now();
   auto runs = ForRuns<RunOut>(flags.runs, f.threads, "hierarchy", [&](int run) {
-    const auto start = std::chrono::steady_clock::now();
     Scenario s = HierarchyScenario(Rng::Derive(flags.seed, run), comm, steps);
     s.bearing_sensor_sigma_m = f.sensor_sigma_m;
     GaOptions ga;
     ga.max_evaluations = f.budget;
     ga.block = block;
     ga.seed = Rng::Derive(flags.seed, run, 1);
-    const PlanResult h = PlanHierarchical(s, {0, 1, 2}, ga);
-    const PlanResult rev = PlanHierarchical(s, {2, 1, 0}, ga);
-    PlannerOptions ao;
-    ao.ga = ga;
-    ao.ordering = Ordering::kAuto;
-    const PlanResult au = PlanEpoch(s, ao);
-    const PlanResult c = PlanCentralised(s, {h.plan, rev.plan, au.plan},
-                                         ReferenceOptions(ga, f, Rng::Derive(flags.seed, run, 2)));
-    RunOut o;
-    o.planner = h.utility;
-    o.reference = c.utility;
-    o.ratio = c.utility > 0 ? h.utility / c.utility : 1.0;
-    o.reference_evaluations = c.evaluations;
-    o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return o;
+    return ComparePlanners(s, ga, f, Rng::Derive(flags.seed, run, 2));
   });
-  std::vector<double> ratios, ju, jc;
-  for (const auto& r : runs) {
-    ratios.push_back(r.ratio);
-    ju.push_back(r.planner);
-    jc.push_back(r.reference);
-  }
-  nlohmann::json out = RatioJson(SummariseRatios(ratios));
+  nlohmann::json out = Summarise(runs, chosen);
   out["comm"] = CommName(comm);
-  out["ratios"] = ratios;
   out["steps"] = steps;
   out["block_steps"] = block;
   out["bearing_sensor_sigma_m"] = f.sensor_sigma_m;
   out["budget_per_vehicle"] = f.budget;
-  out["median_utility_hierarchical"] = Quantile(ju, 0.5);
-  out["median_utility_centralised"] = Quantile(jc, 0.5);
-  out["reference"] = kReferenceDoc;
   out["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
 
 nlohmann::json RunOrdering(const CommonFlags& flags, const RatioFlags& f) {
-  Ordering which;
-  if (!ParseOrdering(f.order, &which))
-    throw std::invalid_argument("--order: given, reverse or auto");
+  const int chosen = PlannerIndex(f.order);
   const int steps = f.steps > 0 ? f.steps : 10;
   const int block = f.block > 0 ? f.block : 1;
   const auto t0 = std::chrono::steady_clock::now();
@@ -156,47 +196,12 @@ nlohmann::json RunOrdering(const CommonFlags& flags, const RatioFlags& f) {
     ga.max_evaluations = f.budget;
     ga.block = block;
     ga.seed = Rng::Derive(flags.seed, run, 1);
-    // All three planners run in every invocation so that the reference (seeded with all three)
-    // is the same whatever --order says.
-    const PlanResult given = PlanHierarchical(s, OrderFor(s, Ordering::kGiven), ga);
-    const PlanResult rev = PlanHierarchical(s, OrderFor(s, Ordering::kReverse), ga);
-    PlannerOptions ao;
-    ao.ga = ga;
-    ao.ordering = Ordering::kAuto;
-    const PlanResult au = PlanEpoch(s, ao);
-    const PlanResult c = PlanCentralised(s, {given.plan, rev.plan, au.plan},
-                                         ReferenceOptions(ga, f, Rng::Derive(flags.seed, run, 2)));
-    const PlanResult& mine = which == Ordering::kGiven     ? given
-                             : which == Ordering::kReverse ? rev
-                                                           : au;
-    RunOut o;
-    o.planner = mine.utility;
-    o.reference = c.utility;
-    o.ratio = c.utility > 0 ? mine.utility / c.utility : 1.0;
-    UtilityDetails d;
-    EvaluatePlan(s, mine.plan, &d);
-    double hops = 0;
-    for (int h : d.hops.back()) hops += std::max(h, 0);
-    o.mean_hops_far = hops / steps;
-    return o;
+    return ComparePlanners(s, ga, f, Rng::Derive(flags.seed, run, 2));
   });
-  std::vector<double> ratios, ju, jc, hops;
-  for (const auto& r : runs) {
-    ratios.push_back(r.ratio);
-    ju.push_back(r.planner);
-    jc.push_back(r.reference);
-    hops.push_back(r.mean_hops_far);
-  }
-  nlohmann::json out = RatioJson(SummariseRatios(ratios));
-  out["order"] = OrderingName(which);
-  out["ratios"] = ratios;
+  nlohmann::json out = Summarise(runs, chosen);
   out["comm"] = "multihop";
   out["steps"] = steps;
   out["budget_per_vehicle"] = f.budget;
-  out["median_utility_planner"] = Quantile(ju, 0.5);
-  out["median_utility_centralised"] = Quantile(jc, 0.5);
-  out["median_hops_farthest_vehicle"] = Quantile(hops, 0.5);
-  out["reference"] = kReferenceDoc;
   out["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
@@ -208,6 +213,8 @@ void CommonRatioFlags(CLI::App* c, RatioFlags* f) {
   c->add_option("--steps", f->steps, "horizon steps of 1 s")->check(CLI::Range(1, kMaxSteps));
   c->add_option("--threads", f->threads, "worker threads (results do not depend on it)")
       ->check(CLI::Range(1, 64));
+  c->add_option("--orders-tried", f->orders_tried,
+                "auto: orders tried, nearest-first and its rotations (0: all)");
   c->add_option("--reference-rounds", f->reference_rounds,
                 "best-response rounds of the centralised reference");
   c->add_option("--reference-joint", f->reference_joint,
@@ -223,6 +230,7 @@ void RegisterPlanningHierarchyCommands(CLI::App& app) {
                            "bearings-only targets, 60 s",
                            100, [](const CommonFlags& f) { return RunHierarchy(f, hf); });
   h->add_option("--comm", hf.comm, "perfect, direct or multihop");
+  h->add_option("--order", hf.order, "planner reported: given, reverse or auto");
   h->add_option("--sensor-sigma", hf.sensor_sigma_m,
                 "sensor position error in the bearing variance [m] (0: pure angular model)");
   CommonRatioFlags(h, &hf);

@@ -102,6 +102,30 @@ TEST(Utility, IncrementalCandidateMatchesFullEvaluation) {
   }
 }
 
+TEST(Utility, InlinedRssiRowsMatchTheModel) {
+  Rng rng(19);
+  Scenario s = test::RandomScenario(&rng, Comm::kPerfect, 1, 1, 1, false);
+  s.measurements_per_step = 5;
+  for (int trial = 0; trial < 200; ++trial) {
+    s.vehicles[0].x_m = rng.Uniform(-900, 900);
+    s.vehicles[0].y_m = rng.Uniform(-900, 900);
+    s.vehicles[0].z_m = trial % 7 == 0 ? 0.0 : rng.Uniform(0, 150);  // down to the 1 m floor
+    s.targets[0].mean[0] = trial % 7 == 0 ? s.vehicles[0].x_m + 18 : rng.Uniform(-900, 900);
+    s.targets[0].mean[1] = trial % 7 == 0 ? s.vehicles[0].y_m : rng.Uniform(-900, 900);
+    s.targets[0].mean[3] = rng.Uniform(2, 5);
+    s.listen_radius_m = trial % 2 ? 800 : 0;
+    UtilityEvaluator ev;
+    ASSERT_EQ(ev.Init(s), "");
+    const double u = 0.0;
+    ev.SetPlan(0, &u);
+    const Vec4 h = ScaledRow(s, s.targets[0], s.targets[0].mean, ev.position(0, 0));
+    const UtilityDetails d = ev.Details();
+    // One step, perfect comm: J = 1/2 log(1 + h P^- h^T).
+    const Mat4 p = s.targets[0].cov + Mat4(s.rssi_q_diag.asDiagonal());
+    EXPECT_NEAR(d.utility, 0.5 * std::log1p(h.dot(p * h)), 1e-11 * (1 + d.utility)) << trial;
+  }
+}
+
 TEST(Utility, IncrementalRoutesMatchDijkstraOnRelayChains) {
   // Vehicles strung out 350-2000 m from the base so most deliveries need relays; every slot in
   // turn is the candidate, checked against the reference (RouteSolver::Solve on all positions).
