@@ -15,8 +15,14 @@ constexpr int64_t kMaxWaitNs = 100'000'000;
 Loop::Loop() { waitset_.attach_condition(stop_guard_); }
 
 Loop::~Loop() {
-  for (auto& w : watched_) waitset_.detach_condition(*w.condition);
+  DetachAll();
   waitset_.detach_condition(stop_guard_);
+}
+
+void Loop::DetachAll() {
+  for (auto& w : watched_) waitset_.detach_condition(*w.condition);
+  watched_.clear();
+  timers_.clear();
 }
 
 void Loop::Watch(fdds::Condition& condition, std::function<void()> handler) {

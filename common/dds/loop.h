@@ -76,6 +76,9 @@ class Loop {
   void Run();
   /// Thread-safe; Run() returns within one wait slice.
   void Stop();
+  /// Detaches every watched condition and drops the handlers and timers. Call before the objects
+  /// that own the watched conditions (readers, notifiers) are destroyed.
+  void DetachAll();
   bool stopping() const { return stop_requested_.load(); }
   /// Steady time [ns] of the last loop iteration (for the systemd watchdog).
   int64_t last_iteration_ns() const { return last_iteration_ns_.load(); }

@@ -196,6 +196,8 @@ int ServiceMain(int argc, char** argv, const ServiceSpec& spec,
     service->Start();
     service->RunLoop();
     if (node) node->Shutdown();
+    // The node owns the readers the loop watches: detach them before the node goes.
+    service->loop().DetachAll();
   } catch (const ConfigError& e) {
     std::cerr << program << ": " << e.what() << std::endl;
     rc = 2;
@@ -203,6 +205,7 @@ int ServiceMain(int argc, char** argv, const ServiceSpec& spec,
     std::cerr << program << ": error: " << e.what() << std::endl;
     rc = 1;
   }
+  if (service) service->loop().DetachAll();
   node.reset();
   done.store(true);
   if (signal_thread.joinable()) signal_thread.join();

@@ -24,6 +24,7 @@ namespace {
 dds::DdsOptions Options(const Endpoints& e, const char* name) {
   dds::DdsOptions o;
   o.shm = e.shm;
+  o.udp = e.udp;
   o.name = name;
   return o;
 }

@@ -19,6 +19,7 @@ struct Endpoints {
   std::string request_topic;
   std::string reply_topic;
   bool shm = true;
+  bool udp = true;
 };
 
 /// The echo side (run in a child process): answers every request until `stop_after` samples or

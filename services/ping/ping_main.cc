@@ -40,7 +40,7 @@ pid_t SpawnEcho(Layer layer, Style style, const Endpoints& e, uint64_t count) {
                                    "--style",         Name(style),
                                    "--request-topic", e.request_topic,
                                    "--reply-topic",   e.reply_topic,
-                                   "--transport",     e.shm ? "shm" : "udp",
+                                   "--transport",     !e.udp ? "shm" : (e.shm ? "default" : "udp"),
                                    "--samples",       std::to_string(count)};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
@@ -63,7 +63,7 @@ int Reap(pid_t pid) {
   return status;
 }
 
-int RunLatency(uint64_t samples, bool shm, int rounds, bool json_out) {
+int RunLatency(uint64_t samples, const std::string& transport, int rounds, bool json_out) {
   struct Acc {
     std::vector<double> us;
     uint64_t lost = 0;
@@ -80,7 +80,8 @@ int RunLatency(uint64_t samples, bool shm, int rounds, bool json_out) {
                                                   : std::vector<Layer>{Layer::kOurs, Layer::kRaw};
       for (Layer layer : order) {
         Endpoints e;
-        e.shm = shm;
+        e.shm = transport != "udp";
+        e.udp = transport != "shm";
         e.request_topic =
             "meshsense_ping_req_" + std::to_string(getpid()) + "_" + std::to_string(run);
         e.reply_topic =
@@ -113,7 +114,7 @@ int RunLatency(uint64_t samples, bool shm, int rounds, bool json_out) {
                           {"lost", a.lost}};
   };
   out["samples"] = acc[0][0].us.size();
-  out["transport"] = shm ? "shm" : "udp";
+  out["transport"] = transport;
   out["style"] = "waitset";
   out["ours"] = stats(acc[0][0]);
   out["raw"] = stats(acc[0][1]);
@@ -148,14 +149,17 @@ int main(int argc, char** argv) {
   CLI::App app{"meshsense middleware measurements between real processes", "meshsense-ping"};
   uint64_t samples = 5000;
   bool json_out = false, pipeline = false, echo = false;
-  std::string layer = "ours", style = "waitset", transport = "shm", req, rep;
+  std::string layer = "ours", style = "waitset", transport = "default", req, rep;
   int rounds = 6;
   PipelineOptions popts;
   app.add_option("--samples", samples, "measured samples (round trips, or lines with --pipeline)");
   app.add_flag("--json", json_out, "print one JSON object on stdout");
   app.add_flag("--pipeline", pipeline, "measure serial line -> ingest -> fusion -> estimate");
-  app.add_option("--transport", transport, "shm (shared memory + UDP) or udp (UDP only)")
-      ->check(CLI::IsMember({"shm", "udp"}));
+  app.add_option("--transport", transport,
+                 "default (the QoS profile: shared memory + UDP loopback; Fast DDS 2.9 then "
+                 "carries the data "
+                 "over UDP), shm (shared memory only) or udp (UDP only)")
+      ->check(CLI::IsMember({"default", "shm", "udp"}));
   app.add_option("--rounds", rounds, "alternating rounds per layer and style")
       ->check(CLI::Range(1, 20));
   AddPipelineFlags(app, popts);
@@ -170,12 +174,12 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     if (echo) {
-      Endpoints ep{req, rep, transport == "shm"};
+      Endpoints ep{req, rep, transport != "udp", transport != "shm"};
       return RunEcho(layer == "ours" ? Layer::kOurs : Layer::kRaw,
                      style == "waitset" ? Style::kWaitSet : Style::kListener, ep, samples, 10.0);
     }
     if (pipeline) return RunPipeline(samples, popts, json_out);
-    return RunLatency(samples, transport == "shm", rounds, json_out);
+    return RunLatency(samples, transport, rounds, json_out);
   } catch (const std::exception& ex) {
     std::cerr << "meshsense-ping: error: " << ex.what() << std::endl;
     return 1;

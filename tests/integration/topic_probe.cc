@@ -50,7 +50,9 @@ int ProbeMain(int argc, char** argv) {
   std::string suffix;
   app.add_flag("--publish", publish);
   app.add_flag("--receive", receive);
+  bool shm_only = false;
   app.add_flag("--udp-only", udp, "no shared memory");
+  app.add_flag("--shm-only", shm_only, "shared memory only (discovery and data)");
   app.add_option("--suffix", suffix, "topic name suffix (isolates concurrent runs)");
   app.add_option("--timeout", timeout);
   CLI11_PARSE(app, argc, argv);
@@ -60,6 +62,7 @@ int ProbeMain(int argc, char** argv) {
   }
   dds::DdsOptions o;
   o.shm = !udp;
+  o.udp = !shm_only;
   dds::Participant p(o);
   Probe<msg::VehicleState> a(p, suffix, publish);
   Probe<msg::Plan> b(p, suffix, publish);
