@@ -187,8 +187,10 @@ GaResult MaximiseGa(const Objective& f, int steps, double bound,
 }
 
 GaResult LocalAscent(const Objective& f, int dim, double bound, const std::vector<double>& x0,
-                     int max_evaluations) {
+                     int max_evaluations, double max_seconds) {
   const auto start = Clock::now();
+  if (max_evaluations <= 0) max_evaluations = std::numeric_limits<int>::max();
+  auto late = [&] { return max_seconds > 0 && Seconds(start) >= max_seconds; };
   GaResult r;
   std::vector<double> x(dim), g(dim), xn(dim), gn(dim), xt(dim);
   for (int i = 0; i < dim; ++i)
@@ -219,7 +221,7 @@ GaResult LocalAscent(const Objective& f, int dim, double bound, const std::vecto
     double gnorm = 0;
     for (double v : g) gnorm += v * v;
     double alpha = gnorm > 0 ? 0.1 * bound / std::sqrt(gnorm / dim) : 0.0;
-    while (r.evaluations + dim + 2 <= max_evaluations && alpha > 0) {
+    while (r.evaluations + dim + 2 <= max_evaluations && alpha > 0 && !late()) {
       double fn = -std::numeric_limits<double>::infinity();
       bool accepted = false;
       for (int tries = 0; tries < 8 && r.evaluations < max_evaluations; ++tries) {

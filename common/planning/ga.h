@@ -68,10 +68,11 @@ GaResult MaximiseGa(const Objective& f, int steps, double bound,
 
 /// Local polish of x0 within [-bound, bound]^dim: projected gradient ascent with forward-difference
 /// gradients (dim + 1 evaluations each), Barzilai-Borwein steps and backtracking; stops after
-/// `max_evaluations` or when a step no longer improves. Returns the best point and its value
+/// `max_evaluations` (<= 0: none), after `max_seconds` (<= 0: none) or when a step no longer
+/// improves. Returns the best point and its value
 /// (never worse than x0).
 GaResult LocalAscent(const Objective& f, int dim, double bound, const std::vector<double>& x0,
-                     int max_evaluations);
+                     int max_evaluations, double max_seconds = 0.0);
 
 /// The thesis's seeds: `previous` shifted by `shift` steps and padded with straight flight (when
 /// given), then straight, hard left (-bound) and hard right (+bound).

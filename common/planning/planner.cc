@@ -1,6 +1,7 @@
 #include "common/planning/planner.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -93,7 +94,8 @@ struct Scored {
 // targets) a, b, c with two switches. Switch times on a grid of step g (coarsened until the
 // candidates fit the budget). Returns the best `keep`, best first.
 std::vector<Scored> PursuitSearch(const Scenario& s, int n, const Aims& aims, int targets,
-                                  const Objective& f, int budget, int keep, int* used) {
+                                  const Objective& f, int budget, int keep, int* used,
+                                  std::chrono::steady_clock::time_point deadline) {
   const int A = static_cast<int>(aims.size()), T = s.steps;
   const VehicleState& v = s.vehicles[n];
   int g = std::max(1, static_cast<int>(std::lround(T / 12.0)));
@@ -108,8 +110,10 @@ std::vector<Scored> PursuitSearch(const Scenario& s, int n, const Aims& aims, in
   while (count(g, triples) > budget && g < T) g *= 2;
   if (count(g, triples) > budget) triples = false;
   std::vector<Scored> all;
+  const bool timed = deadline != std::chrono::steady_clock::time_point{};
   auto score = [&](int a, int b, int c, int t1, int t2) {
     if (static_cast<int>(all.size()) >= budget) return;
+    if (timed && std::chrono::steady_clock::now() >= deadline) return;
     std::vector<double> u = Pursue(s, v, [&](int t) {
       const int which = t < t1 ? a : t < t2 ? b : c;
       return aims[which][t];
@@ -164,6 +168,16 @@ GaResult OptimiseSlot(const Scenario& s, UtilityEvaluator* ev, int slot, const G
     for (const auto& g : goals) d = std::min(d, std::hypot(end[0] - g[0], end[1] - g[1]));
     return j - ga.approach_weight * d * 1e-3;
   };
+  // Budgets: evaluations (primitives, GA, polish shares of max_evaluations) and, if set, time
+  // (the same shares of max_seconds; with only a time budget the primitives try at most 500).
+  using SteadyClock = std::chrono::steady_clock;
+  const auto start = SteadyClock::now();
+  const bool timed = ga.max_seconds > 0;
+  const bool counted = ga.max_evaluations > 0;
+  const double share = ga.primitive_fraction >= 0 ? std::clamp(ga.primitive_fraction, 0.0, 0.9)
+                                                  : std::clamp(s.steps / 150.0, 0.1, 1.0 / 3.0);
+  const double polish_share = std::clamp(ga.polish_fraction, 0.0, 0.9);
+  auto elapsed = [&] { return std::chrono::duration<double>(SteadyClock::now() - start).count(); };
   int used = 0;
   if (ga.guidance_seeds) {
     std::vector<std::vector<Vec3>> others;
@@ -174,26 +188,33 @@ GaResult OptimiseSlot(const Scenario& s, UtilityEvaluator* ev, int slot, const G
     }
     const Aims aims = PursuitAims(s, others);
     const int keep = std::max(1, ga.population / 2);
-    const double share = ga.primitive_fraction >= 0 ? std::clamp(ga.primitive_fraction, 0.0, 0.9)
-                                                    : std::clamp(s.steps / 150.0, 0.1, 1.0 / 3.0);
-    for (auto& sc : PursuitSearch(s, n, aims, static_cast<int>(s.targets.size()), f,
-                                  static_cast<int>(share * ga.max_evaluations), keep, &used))
+    const int budget = counted ? static_cast<int>(share * ga.max_evaluations) : 500;
+    const auto deadline =
+        timed ? start + std::chrono::duration_cast<SteadyClock::duration>(
+                            std::chrono::duration<double>(share * ga.max_seconds))
+              : SteadyClock::time_point{};
+    for (auto& sc : PursuitSearch(s, n, aims, static_cast<int>(s.targets.size()), f, budget, keep,
+                                  &used, deadline))
       seeds.push_back(std::move(sc.u));
   }
-  const int polish =
-      static_cast<int>(std::clamp(ga.polish_fraction, 0.0, 0.9) * ga.max_evaluations);
+  const int polish = counted ? static_cast<int>(polish_share * ga.max_evaluations) : 0;
   GaOptions o = ga;
-  o.max_evaluations = std::max(o.population, ga.max_evaluations - used - polish);
+  if (counted) o.max_evaluations = std::max(o.population, ga.max_evaluations - used - polish);
+  if (timed) o.max_seconds = std::max(1e-3, (ga.max_seconds - elapsed()) * (1 - polish_share));
   GaResult g = MaximiseGa(f, s.steps, bound, seeds, o);
   g.evaluations += used;
-  if (polish > s.steps + 2) {
-    GaResult l = LocalAscent(f, s.steps, bound, g.u, polish);
-    g.evaluations += l.evaluations;
-    if (l.value > g.value) {
-      g.u = l.u;
-      g.value = l.value;
+  const double polish_s = timed ? std::max(0.0, ga.max_seconds - elapsed()) : 0.0;
+  if ((counted && polish > s.steps + 2) || (!counted && timed && polish_share > 0)) {
+    if (!timed || polish_s > 0) {
+      GaResult l = LocalAscent(f, s.steps, bound, g.u, counted ? polish : 0, timed ? polish_s : 0);
+      g.evaluations += l.evaluations;
+      if (l.value > g.value) {
+        g.u = l.u;
+        g.value = l.value;
+      }
     }
   }
+  g.seconds = elapsed();
   return g;
 }
 

@@ -149,6 +149,7 @@ nlohmann::json RunUtilityCheck(const CommonFlags& flags, const UtilityCheckFlags
   out["ratio_min"] = st.min;
   out["ratio_median"] = st.median;
   out["ratio_mean"] = st.mean;
+  out["ratios"] = ratios;
   out["frac_ge_0_99"] = static_cast<double>(ge99) / flags.runs;
   out["mean_abs_u_difference"] = Quantile(du, 0.5);  // normalised by omega_max, median over runs
   out["median_j2_minus_j1_at_u2"] = Quantile(gap, 0.5);

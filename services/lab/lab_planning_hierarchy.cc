@@ -26,7 +26,7 @@ struct RatioFlags {
   int budget = 5000;           // GA evaluations per vehicle and pass
   int block = 0;               // steps per gene (0: the command's default)
   int steps = 0;               // horizon (0: the command's default)
-  int threads = 1;
+  int threads = 2;  // results do not depend on it
   int reference_rounds = 3;
   int reference_joint = 10000;
   double sensor_sigma_m = 5.0;  // hierarchy: bearing sensor position error

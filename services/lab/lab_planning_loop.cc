@@ -27,7 +27,7 @@ struct LoopFlags {
   int budget = 5000;
   std::string order = "auto";
   double duration_s = 0;  // 0: the experiment's default
-  int threads = 1;
+  int threads = 2;  // results do not depend on it
   double shadow_db = -1;  // < 0: the experiment's default
   double shadow_distance_m = -1;
 };

@@ -102,3 +102,23 @@ TEST(Planner, AutoOrderIsNearestToTheBaseFirst) {
 
 }  // namespace
 }  // namespace meshsense::planning
+
+namespace meshsense::planning {
+namespace {
+
+TEST(Planner, PerVehicleOptimiserHonoursATimeBudget) {
+  Rng rng(12);
+  Scenario s = test::RandomScenario(&rng, Comm::kMultihop, 2, 2, 30, false);
+  UtilityEvaluator ev;
+  ASSERT_EQ(ev.Init(s), "");
+  GaOptions ga;
+  ga.max_evaluations = 0;  // time only
+  ga.max_seconds = 0.05;
+  const GaResult g = OptimiseSlot(s, &ev, 1, ga);
+  EXPECT_GT(g.evaluations, 10);  // no timing assertion: only that it stopped and stayed feasible
+  for (double u : g.u) EXPECT_LE(std::abs(u), s.vehicles[1].omega_max_rps);
+  EXPECT_GT(g.value, ev.EvaluateCandidate(1, std::vector<double>(30, 0.0).data()) - 1e-12);
+}
+
+}  // namespace
+}  // namespace meshsense::planning
