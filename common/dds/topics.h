@@ -42,6 +42,7 @@ MESHSENSE_TOPIC(MeasurementBatch, true);
 MESHSENSE_TOPIC(Heartbeat, true);
 MESHSENSE_TOPIC(LinkStatus, true);
 MESHSENSE_TOPIC(ServiceHealth, true);
+MESHSENSE_TOPIC(DeliveryReport, true);
 MESHSENSE_TOPIC(BackfillRequest, false);
 MESHSENSE_TOPIC(TargetEstimate, false);
 MESHSENSE_TOPIC(LinkModel, false);

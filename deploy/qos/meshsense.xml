@@ -256,5 +256,20 @@
         <durability><kind>VOLATILE</kind></durability>
       </qos>
     </data_reader>
+    <!-- DeliveryReport: fusion -> operators, mission reports; 1 Hz -->
+    <data_writer profile_name="DeliveryReport">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="DeliveryReport">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
   </profiles>
 </dds>

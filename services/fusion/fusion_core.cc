@@ -196,6 +196,8 @@ void FusionCore::Apply(const io::SampleRecord& r, int64_t steady_ns) {
     case SampleStatus::kLate:
       break;
   }
+  Vehicle& veh = vehicles_[r.vehicle_id];
+  ++(r.status == SampleStatus::kLate ? veh.late : veh.live);
   Emitter& e = *FindOrCreateEmitter(r.emitter_id);
   const estimation::RssiMeasurement m = ToMeasurement(r);
   if (e.total == 0)
@@ -320,6 +322,17 @@ void FusionCore::DueBatchJobs(int64_t steady_ns, bool periodic, int64_t settle_n
 void FusionCore::BatchDone(uint32_t emitter_id) {
   auto it = emitters_.find(emitter_id);
   if (it != emitters_.end()) it->second.batch_running = false;
+}
+
+std::vector<FusionCore::Delivery> FusionCore::Deliveries() const {
+  std::vector<Delivery> out;
+  for (const auto& [id, v] : vehicles_) {
+    const uint64_t missing = v.held.missing_count();
+    const uint64_t highest = v.held.highest();
+    out.push_back(
+        {id, highest, highest >= missing ? highest - missing : 0, v.live, v.late, missing});
+  }
+  return out;
 }
 
 uint64_t FusionCore::missing() const {

@@ -102,6 +102,13 @@ class FusionCore {
   /// The worker finished an emitter's job: its next job may go.
   void BatchDone(uint32_t emitter_id);
 
+  /// Per-vehicle delivery: what is held, how it arrived, what is still missing.
+  struct Delivery {
+    uint32_t vehicle_id;
+    uint64_t highest_seq, held, live, late, missing;
+  };
+  std::vector<Delivery> Deliveries() const;
+
   /// Totals (also in Health counters).
   uint64_t held() const { return held_; }
   uint64_t missing() const;
@@ -120,6 +127,8 @@ class FusionCore {
     bool request_open = false;
     uint32_t request_id = 0;
     int64_t request_progress_steady_ns = 0;  // last chunk (or the request) of the open request
+    uint64_t live = 0;                       // fused by the live filter as it arrived
+    uint64_t late = 0;                       // backfilled or out of order
   };
   struct Emitter {
     uint32_t id = 0;

@@ -113,6 +113,7 @@ class FusionNode final : public Node {
     batch_reader_ = std::make_unique<dds::Reader<msg::MeasurementBatch>>(s.participant());
     estimate_writer_ = std::make_unique<dds::Writer<msg::TargetEstimate>>(s.participant());
     request_writer_ = std::make_unique<dds::Writer<msg::BackfillRequest>>(s.participant());
+    delivery_writer_ = std::make_unique<dds::Writer<msg::DeliveryReport>>(s.participant());
     worker_ = std::make_unique<BatchWorker>(options_.batch, [this] { results_ready_.Notify(); });
     Health& h = s.health();
     estimates_ukf_ = &h.Counter("estimates_ukf");
@@ -248,6 +249,21 @@ class FusionNode final : public Node {
     h.Set("emitters", core_->emitters());
     h.Set("journal_syncs", core_->journal().syncs());
     h.Set("journal_io_errors", core_->journal().io_errors());
+    msg::DeliveryReport report;
+    report.node_id(s_.node_id());
+    report.stamp_ns(s_.clock().Valid() ? s_.clock().NowNs() : WallNowNs());
+    for (const auto& d : core_->Deliveries()) {
+      if (report.vehicles().size() >= 32) break;
+      msg::VehicleDelivery v;
+      v.vehicle_id(d.vehicle_id);
+      v.highest_seq(d.highest_seq);
+      v.held(d.held);
+      v.live(d.live);
+      v.late(d.late);
+      v.missing(d.missing);
+      report.vehicles().push_back(v);
+    }
+    delivery_writer_->Write(report);
   }
 
   static constexpr size_t kFlushBytes = 32 * 1024;
@@ -260,6 +276,7 @@ class FusionNode final : public Node {
   std::unique_ptr<dds::Reader<msg::MeasurementBatch>> batch_reader_;
   std::unique_ptr<dds::Writer<msg::TargetEstimate>> estimate_writer_;
   std::unique_ptr<dds::Writer<msg::BackfillRequest>> request_writer_;
+  std::unique_ptr<dds::Writer<msg::DeliveryReport>> delivery_writer_;
   dds::Notifier results_ready_;
   std::unique_ptr<BatchWorker> worker_;
   int64_t min_interval_ns_ = 0;

@@ -429,9 +429,11 @@ void Mission::Progress(bool final_line) {
        << (s.batch ? "batch" : "ukf") << ", " << s.measurements << ")";
   }
   const uint64_t fused_live = obs_->Counter(0, "fusion", "fused_live");
+  const auto deliveries = obs_->Deliveries();
   for (const auto& a : scenario_.aircraft) {
-    const uint64_t m = obs_->Counter(a.id, "ingest", "measurements");
-    const uint64_t live = obs_->Counter(0, "fusion", "v" + std::to_string(a.id) + "_live");
+    const uint64_t m = obs_->Counter(a.id, "ingest", "last_seq");
+    auto dv = deliveries.find(a.id);
+    const uint64_t live = dv == deliveries.end() ? 0 : dv->second.live;
     os << " | aircraft " << a.id << ": " << m << " taken";
     if (m > 0 && live > 0)
       os << ", " << std::lround(100.0 * static_cast<double>(live) / static_cast<double>(m))
@@ -514,10 +516,12 @@ int Mission::Run() {
     if (MonotonicS() >= next_progress) {
       Progress(false);
       json c = {{"t", static_cast<double>(now - start_ns_) * 1e-9}};
+      const auto d = obs_->Deliveries();
       for (const auto& a : scenario_.aircraft) {
         const std::string v = std::to_string(a.id);
-        c["taken"][v] = obs_->Counter(a.id, "ingest", "measurements");
-        c["live"][v] = obs_->Counter(0, "fusion", "v" + v + "_live");
+        c["taken"][v] = obs_->Counter(a.id, "ingest", "last_seq");
+        auto it = d.find(a.id);
+        c["live"][v] = it == d.end() ? 0 : it->second.live;
       }
       counters_log_.push_back(c);
       next_progress = MonotonicS() + 2.0;
@@ -607,6 +611,7 @@ void Mission::WriteReport(const std::string& outcome) {
   in.links = obs_->Links();
   in.plans = obs_->Plans();
   in.health = obs_->Health();
+  in.deliveries = obs_->Deliveries();
   in.processes = sup_->started();
   in.restarts = sup_->restarts();
   in.drops = drops_log_;

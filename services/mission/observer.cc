@@ -17,7 +17,16 @@ Observer::Observer(dds::Participant& p)
       estimates_reader_(p),
       links_reader_(p),
       plans_reader_(p),
-      health_reader_(p) {
+      health_reader_(p),
+      delivery_reader_(p) {
+  delivery_reader_.SetListener([this](dds::Reader<msg::DeliveryReport>& r) {
+    msg::DeliveryReport d;
+    while (r.Take(d)) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (const auto& v : d.vehicles())
+        deliveries_[v.vehicle_id()] = {v.highest_seq(), v.held(), v.live(), v.late(), v.missing()};
+    }
+  });
   clock_.SetListener([this](dds::Reader<msg::SimClock>& r) {
     msg::SimClock c;
     while (r.Take(c)) {
@@ -88,6 +97,12 @@ Observer::~Observer() {
   links_reader_.SetListener(nullptr);
   plans_reader_.SetListener(nullptr);
   health_reader_.SetListener(nullptr);
+  delivery_reader_.SetListener(nullptr);
+}
+
+std::map<uint32_t, DeliverySample> Observer::Deliveries() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return deliveries_;
 }
 
 int64_t Observer::sim_now_ns() const {

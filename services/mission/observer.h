@@ -37,6 +37,10 @@ struct LinkSample {
   double distance_m;
 };
 
+struct DeliverySample {
+  uint64_t highest_seq = 0, held = 0, live = 0, late = 0, missing = 0;
+};
+
 struct PlanSample {
   int64_t t_ns;
   uint32_t epoch;
@@ -65,6 +69,8 @@ class Observer {
   /// Largest resident memory seen per (node, service) after `after_ns` of sim time, and the first.
   std::map<std::pair<uint32_t, std::string>, std::pair<uint64_t, uint64_t>> Memory(
       int64_t after_ns) const;
+  /// The fusion center's latest per-vehicle delivery.
+  std::map<uint32_t, DeliverySample> Deliveries() const;
   /// Latest truth position of every aircraft.
   std::map<uint32_t, Eigen::Vector3d> LatestPositions() const;
   /// Counter value of the service's current process (0 if absent): for gauges and for counters
@@ -92,6 +98,8 @@ class Observer {
   dds::Reader<msg::LinkStatus> links_reader_;
   dds::Reader<msg::Plan> plans_reader_;
   dds::Reader<msg::ServiceHealth> health_reader_;
+  dds::Reader<msg::DeliveryReport> delivery_reader_;
+  std::map<uint32_t, DeliverySample> deliveries_;
 };
 
 }  // namespace meshsense::mission

@@ -138,13 +138,17 @@ json BuildReport(const ReportInput& in) {
     // across ingest restarts.
     const uint64_t taken = std::max(Current(in, a.id, "ingest", "last_seq"),
                                     Current(in, a.id, "ingest", "measurements"));
-    const uint64_t live = Current(in, 0, "fusion", "v" + v + "_live");
-    const uint64_t held = Current(in, 0, "fusion", "v" + v + "_held");
+    auto dv = in.deliveries.find(a.id);
+    const DeliverySample d = dv == in.deliveries.end() ? DeliverySample{} : dv->second;
+    const uint64_t live = d.live;
+    const uint64_t held = d.held;
     produced += taken;
     json jv = {{"id", a.id},
                {"measurements_taken", taken},
                {"delivered_live", live},
                {"delivered_total", held},
+               {"delivered_late", d.late},
+               {"missing", d.missing},
                {"delivery_ratio",
                 taken > 0 ? static_cast<double>(live) / static_cast<double>(taken) : 0.0}};
     // Relay behaviour: the best route's hop count while the vehicle was far from the base is not

@@ -26,6 +26,7 @@ struct ReportInput {
   std::map<std::pair<uint32_t, uint32_t>, std::vector<LinkSample>> links;
   std::map<uint32_t, std::vector<PlanSample>> plans;
   std::map<std::pair<uint32_t, std::string>, std::map<std::string, uint64_t>> health;
+  std::map<uint32_t, DeliverySample> deliveries;
   std::function<uint64_t(uint32_t, const std::string&, const std::string&)>
       total;  ///< CounterTotal
   int processes = 0;

@@ -22,6 +22,9 @@ int main(int argc, char** argv) {
                        "sim time at start [ns since epoch] (default: now, whole seconds)");
         app.add_option("--truth-log", flags.truth_log,
                        "truth log path (default: RUN_DIR/truth.jsonl)");
+        app.add_option(
+            "--receivers-off-after", flags.receivers_off_after_s,
+            "sim seconds after which the emulated receivers fall silent (default: never)");
       },
       true};
   return meshsense::ServiceMain(argc, argv, spec, [](meshsense::Service& s) {

@@ -104,7 +104,8 @@ std::string Abs(const std::string& p) {
 
 }  // namespace
 
-SimNode::SimNode(Service& s, const SimFlags& flags) : s_(s), clock_writer_(s.participant()) {
+SimNode::SimNode(Service& s, const SimFlags& flags)
+    : s_(s), flags_(flags), clock_writer_(s.participant()) {
   const Config& c = s.section();
   if (c.Get<bool>("publish_truth", true)) {
     try {
@@ -469,7 +470,11 @@ void SimNode::AfterStep() {
         SendFrames(e, out);
       }
     }
+    const bool receivers_on =
+        flags_.receivers_off_after_s < 0 ||
+        now < world_->start_ns() + static_cast<int64_t>(flags_.receivers_off_after_s * 1e9);
     for (const auto& line : world_->TakeReceiverLines(i)) {
+      if (!receivers_on) continue;  // the flight is over: beacons are no longer heard
       const ssize_t w = ::write(e.rx.master, line.text.data(), line.text.size());
       if (w > 0) e.rx_backlog.written += static_cast<uint64_t>(w);
       if (w != static_cast<ssize_t>(line.text.size())) {

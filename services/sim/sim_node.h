@@ -31,6 +31,9 @@ struct SimFlags {
   int64_t seed = -1;      ///< -1: the scenario's
   int64_t start_ns = 0;   ///< 0: now, whole seconds
   std::string truth_log;
+  /// Emulated receivers fall silent after this many sim seconds (< 0: never). A mission uses it to
+  /// end the flight's measurements while the clock keeps running for backfill.
+  double receivers_off_after_s = -1;
 };
 
 /// Topic name of the simulator's ground truth (VehicleState samples; mode is the emulated
@@ -59,6 +62,7 @@ class SimNode final : public Node {
   void Finish();
 
   Service& s_;
+  SimFlags flags_;
   Scenario scenario_;
   double speed_ = 1;
   std::string run_dir_, truth_path_;

@@ -40,7 +40,7 @@ void RoundTripAllTopics(bool udp_only) {
   const std::string out = receiver.Stdout();
   for (const char* t : {"VehicleState", "Plan", "RssiMeasurement", "BearingMeasurement",
                         "BackfillRequest", "MeasurementBatch", "TargetEstimate", "Heartbeat",
-                        "LinkStatus", "LinkModel", "ServiceHealth", "SimClock"})
+                        "LinkStatus", "LinkModel", "ServiceHealth", "SimClock", "DeliveryReport"})
     EXPECT_NE(out.find(std::string(t) + " intact"), std::string::npos) << t << "\n" << out;
 }
 

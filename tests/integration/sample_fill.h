@@ -162,6 +162,20 @@ inline void Fill(msg::ServiceHealth& h) {
     h.counters().push_back(c);
   }
 }
+inline void Fill(msg::DeliveryReport& r) {
+  r.node_id(0);
+  r.stamp_ns(12);
+  for (uint32_t v = 1; v <= 4; ++v) {
+    msg::VehicleDelivery d;
+    d.vehicle_id(v);
+    d.highest_seq(1000 * v);
+    d.held(990 * v);
+    d.live(900 * v);
+    d.late(90 * v);
+    d.missing(10 * v);
+    r.vehicles().push_back(d);
+  }
+}
 inline void Fill(msg::SimClock& c) {
   c.sim_ns(1'700'000'000'000'000'000LL);
   c.wall_ns(1'700'000'000'000'000'777LL);

@@ -76,13 +76,15 @@ int ProbeMain(int argc, char** argv) {
   Probe<msg::LinkModel> j(p, suffix, publish);
   Probe<msg::ServiceHealth> k(p, suffix, publish);
   Probe<msg::SimClock> l(p, suffix, publish);
+  Probe<msg::DeliveryReport> m(p, suffix, publish);
   const int64_t deadline = SteadyNowNs() + static_cast<int64_t>(timeout * 1e9);
   const char* names[] = {"VehicleState",    "Plan",
                          "RssiMeasurement", "BearingMeasurement",
                          "BackfillRequest", "MeasurementBatch",
                          "TargetEstimate",  "Heartbeat",
                          "LinkStatus",      "LinkModel",
-                         "ServiceHealth",   "SimClock"};
+                         "ServiceHealth",   "SimClock",
+                         "DeliveryReport"};
   std::set<int> ok;
   while (SteadyNowNs() < deadline) {
     if (publish) {
@@ -98,22 +100,23 @@ int ProbeMain(int argc, char** argv) {
       j.Publish();
       k.Publish();
       l.Publish();
+      m.Publish();
     } else {
-      int r[] = {a.Check(), b.Check(), c.Check(), d.Check(), e.Check(), f.Check(),
-                 g.Check(), h.Check(), i.Check(), j.Check(), k.Check(), l.Check()};
-      for (int n = 0; n < 12; ++n) {
+      int r[] = {a.Check(), b.Check(), c.Check(), d.Check(), e.Check(), f.Check(), g.Check(),
+                 h.Check(), i.Check(), j.Check(), k.Check(), l.Check(), m.Check()};
+      for (int n = 0; n < 13; ++n) {
         if (r[n] < 0) {
           std::printf("%s: received with a field changed\n", names[n]);
           return 1;
         }
         if (r[n] > 0 && ok.insert(n).second) std::printf("%s intact\n", names[n]);
       }
-      if (ok.size() == 12) return 0;
+      if (ok.size() == 13) return 0;
     }
     usleep(20'000);
   }
   if (receive) {
-    for (int n = 0; n < 12; ++n)
+    for (int n = 0; n < 13; ++n)
       if (!ok.count(n)) std::printf("%s never arrived\n", names[n]);
     return 1;
   }
