@@ -215,8 +215,16 @@ void FusionCore::Apply(const io::SampleRecord& r, int64_t steady_ns) {
     return;
   }
   if (!e.ukf) {
-    e.ukf = std::make_unique<estimation::RssiUkf>(options_.tuning, options_.ukf);
-    e.ukf->Reset(e.prior_mean, options_.tuning.p0);
+    if (options_.live_filter == FusionOptions::LiveFilter::kGaussianSum) {
+      auto gs = std::make_unique<estimation::RssiGaussianSumUkf>(options_.tuning, options_.ukf,
+                                                                 options_.gaussian_sum);
+      gs->InitializeDisc(m.sensor, e.prior_mean.tail<2>(),
+                         options_.tuning.p0.bottomRightCorner<2, 2>());
+      e.ukf = std::move(gs);
+    } else {
+      e.ukf = std::make_unique<estimation::RssiUkf>(options_.tuning, options_.ukf);
+      e.ukf->Reset(e.prior_mean, options_.tuning.p0);
+    }
     e.newest_fused_ns = r.stamp_ns;
   }
   const double dt = std::max<int64_t>(0, r.stamp_ns - e.newest_fused_ns) * 1e-9;

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "common/estimation/estimator.h"
+#include "common/estimation/gaussian_sum.h"
 #include "common/estimation/ukf.h"
 #include "common/io/journal.h"
 #include "common/io/sample_record.h"
@@ -44,6 +45,12 @@ struct FusionOptions {
   /// Live filter (MODELS.md eq. 5.1-5.3): initial state [first sensor x, y, kappa, alpha], P0.
   estimation::RssiTuning tuning = estimation::RssiTuning::Thesis();
   estimation::UkfParams ukf = estimation::UkfParams::Default();
+  /// The live filter: the Gaussian-sum UKF over the listening disc of the first measuring
+  /// aircraft (default; a single UKF started at that aircraft locks onto wrong points, see
+  /// docs/estimation.md), or the single UKF of MODELS.md started at that aircraft with P0.
+  enum class LiveFilter { kGaussianSum, kSingle };
+  LiveFilter live_filter = LiveFilter::kGaussianSum;
+  estimation::GaussianSumOptions gaussian_sum;
   double prior_kappa_dbm = 11.5;
   double prior_alpha = 3.5;
   /// A live sample this much older than the filter's newest goes to the batch only.

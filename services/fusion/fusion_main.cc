@@ -78,6 +78,12 @@ NodeOptions ReadOptions(Service& s) {
     if (!(o.tuning.p0(i, i) > 0)) c.Fail("p0_diag", "entries must be > 0");
   const std::string preset = c.GetChoice("ukf_preset", "default", {"default", "thesis"});
   o.ukf = preset == "thesis" ? estimation::UkfParams::Thesis() : estimation::UkfParams::Default();
+  o.live_filter = c.GetChoice("live_filter", "gs-ukf", {"gs-ukf", "ukf"}) == "ukf"
+                      ? FusionOptions::LiveFilter::kSingle
+                      : FusionOptions::LiveFilter::kGaussianSum;
+  o.gaussian_sum.listen_radius_m = c.GetInRange<double>("listen_radius_m", 800.0, 10.0, 100e3);
+  o.gaussian_sum.spacing_m = c.GetInRange<double>("gs_spacing_m", 100.0, 1.0, 100e3);
+  o.gaussian_sum.max_components = c.GetInRange<int>("gs_max_components", 256, 1, 4096);
   o.live_reorder_s = c.GetInRange<double>("live_reorder_s", 2.0, 0.0, 3600.0);
   o.link_alive_s = c.GetInRange<double>("link_alive_s", 2.0, 0.01, 600.0);
   o.gap_grace_s = c.GetInRange<double>("gap_grace_s", 0.2, 0.0, 600.0);
