@@ -73,12 +73,9 @@ void BM_UtilityEval(benchmark::State& state) {
 }
 BENCHMARK(BM_UtilityEval)->Args({1, 1})->Args({1, 3})->Args({3, 3})->Args({4, 1});
 
-// A full hierarchical epoch at the default budget (GaOptions: 5000 evaluations per vehicle, 5x
-// the thesis's 1000), 3 emitters, multi-hop.
-void BM_PlanEpoch(benchmark::State& state) {
-  const int vehicles = static_cast<int>(state.range(0));
-  const Scenario s = BenchScenario(vehicles, 3, 3);
-  planning::PlannerOptions o;
+// One planning epoch of `state.range(0)` vehicles over 3 emitters, multi-hop, with options `o`.
+void RunEpochs(benchmark::State& state, planning::PlannerOptions o) {
+  const Scenario s = BenchScenario(static_cast<int>(state.range(0)), 3, 3);
   uint64_t seed = 1;
   int evaluations = 0;
   for (auto _ : state) {
@@ -89,7 +86,20 @@ void BM_PlanEpoch(benchmark::State& state) {
   }
   state.counters["evaluations"] = evaluations;
 }
+
+// A full hierarchical epoch at the default budget (GaOptions: 5000 evaluations per vehicle, 5x
+// the thesis's 1000): one pass in the given order.
+void BM_PlanEpoch(benchmark::State& state) { RunEpochs(state, planning::PlannerOptions{}); }
 BENCHMARK(BM_PlanEpoch)->Arg(3)->Arg(4)->Unit(benchmark::kMillisecond);
+
+// The epoch the lab's closed loop and experiments plan with: the `auto` order (nearest to the base
+// first) followed by best-response refinement rounds (PlannerOptions::refine_rounds).
+void BM_PlanEpochAuto(benchmark::State& state) {
+  planning::PlannerOptions o;
+  o.ordering = planning::Ordering::kAuto;
+  RunEpochs(state, o);
+}
+BENCHMARK(BM_PlanEpochAuto)->Arg(3)->Arg(4)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace meshsense

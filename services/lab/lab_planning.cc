@@ -48,6 +48,7 @@ struct UtilityCheckFlags {
   int steps = 3;
   double dt_s = 5.0;
   int refine_evaluations = 3000;
+  int first_run = 0;  ///< run indices first_run .. first_run + runs - 1
 };
 
 // Plans from a normalised joint vector x (N * T entries in [-1, 1]).
@@ -82,11 +83,12 @@ nlohmann::json RunUtilityCheck(const CommonFlags& flags, const UtilityCheckFlags
   // The grid {-1, 0, 1}^(N T) of normalised turn rates, searched exhaustively for both problems.
   int cells = 1;
   for (int i = 0; i < dim; ++i) cells *= 3;
-  std::vector<double> ratios, du, gap;
+  std::vector<double> ratios, du, gap, j2_ratio;
   double beta_sum = 0;
   int beta_count = 0;
   for (int run = 0; run < flags.runs; ++run) {
-    const Scenario s = UtilityCheckScenario(Rng::Derive(flags.seed, run), T, uf.dt_s);
+    const Scenario s =
+        UtilityCheckScenario(Rng::Derive(flags.seed, uf.first_run + run), T, uf.dt_s);
     UtilityEvaluator ev;
     const std::string err = ev.Init(s);
     if (!err.empty()) throw std::runtime_error(err);
@@ -117,12 +119,12 @@ nlohmann::json RunUtilityCheck(const CommonFlags& flags, const UtilityCheckFlags
     auto j1 = [&](const Plan& p) { return FullMutualInformation(s, p); };
     // Problem 2's optimum (grid, then the joint GA from the best cells); Problem 1's likewise,
     // also seeded with Problem 2's optimum so J1* >= J1(u2*).
-    const Best u2 =
-        RefineJoint(s, j2, top(j2_grid), uf.refine_evaluations, Rng::Derive(flags.seed, run, 1));
+    const Best u2 = RefineJoint(s, j2, top(j2_grid), uf.refine_evaluations,
+                                Rng::Derive(flags.seed, uf.first_run + run, 1));
     auto seeds1 = top(j1_grid);
     seeds1.insert(seeds1.begin(), u2.x);
-    const Best u1 =
-        RefineJoint(s, j1, seeds1, uf.refine_evaluations, Rng::Derive(flags.seed, run, 2));
+    const Best u1 = RefineJoint(s, j1, seeds1, uf.refine_evaluations,
+                                Rng::Derive(flags.seed, uf.first_run + run, 2));
     const double j1_at_u2 = j1(Decode(s, u2.x.data()));
     const double j1_star = std::max(u1.value, j1_at_u2);
     ratios.push_back(j1_at_u2 / j1_star);
@@ -130,6 +132,7 @@ nlohmann::json RunUtilityCheck(const CommonFlags& flags, const UtilityCheckFlags
     for (int i = 0; i < dim; ++i) d += std::abs(u1.x[i] - u2.x[i]);
     du.push_back(d / dim);
     gap.push_back(u2.value - j1_at_u2);
+    j2_ratio.push_back(j2(Decode(s, u1.x.data())) / u2.value);
     UtilityDetails det;
     EvaluatePlan(s, Decode(s, u2.x.data()), &det);
     for (const auto& row : det.beta)
@@ -153,7 +156,10 @@ nlohmann::json RunUtilityCheck(const CommonFlags& flags, const UtilityCheckFlags
   out["frac_ge_0_99"] = static_cast<double>(ge99) / flags.runs;
   out["mean_abs_u_difference"] = Quantile(du, 0.5);  // normalised by omega_max, median over runs
   out["median_j2_minus_j1_at_u2"] = Quantile(gap, 0.5);
+  // J2(u1*) / J2(u2*): how much Problem 2 loses at Problem 1's optimum (per run).
+  out["j2_ratios"] = j2_ratio;
   out["mean_beta_at_u2"] = beta_count ? beta_sum / beta_count : 0.0;
+  out["first_run"] = uf.first_run;
   out["steps"] = T;
   out["dt_s"] = uf.dt_s;
   out["search"] = "grid {-1,0,1}^9 x omega_max exhaustively for both problems, then a joint GA (" +
@@ -180,6 +186,10 @@ void RegisterPlanningCommands(CLI::App& app) {
   check->add_option("--dt", uc.dt_s, "step length [s]")->check(CLI::PositiveNumber);
   check->add_option("--refine-evaluations", uc.refine_evaluations,
                     "joint GA evaluations after the grid search");
+  check
+      ->add_option("--first-run", uc.first_run,
+                   "index of the first run (runs first-run .. first-run + runs - 1 of the seed)")
+      ->check(CLI::NonNegativeNumber);
 
   RegisterPlanningHierarchyCommands(app);
   RegisterPlanningLoopCommands(app);

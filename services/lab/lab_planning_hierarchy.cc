@@ -26,7 +26,7 @@ struct RatioFlags {
   int budget = 5000;           // GA evaluations per vehicle and pass
   int block = 0;               // steps per gene (0: the command's default)
   int steps = 0;               // horizon (0: the command's default)
-  int threads = 2;  // results do not depend on it
+  int threads = 2;             // results do not depend on it
   int reference_rounds = 3;
   int reference_joint = 10000;
   double sensor_sigma_m = 5.0;  // hierarchy: bearing sensor position error
@@ -89,8 +89,9 @@ const std::vector<std::string>& PlannerNames() {
 }
 
 struct RunOut {
-  std::vector<double> utility;   // by PlannerNames()
-  std::vector<double> far_hops;  // mean hops of the vehicle farthest down the priority list
+  std::vector<double> utility;      // by PlannerNames()
+  std::vector<double> far_hops;     // mean hops of the vehicle farthest down the priority list
+  std::vector<double> evaluations;  // utility evaluations each planner spent
   double reference = 0;
 };
 
@@ -111,6 +112,7 @@ RunOut ComparePlanners(const Scenario& s, const GaOptions& ga, const RatioFlags&
   o.reference = c.utility;
   for (const auto& p : plans) {
     o.utility.push_back(p.utility);
+    o.evaluations.push_back(p.evaluations);
     UtilityDetails d;
     EvaluatePlan(s, p.plan, &d);
     double hops = 0;
@@ -137,8 +139,9 @@ nlohmann::json Summarise(const std::vector<RunOut>& runs, int chosen) {
   for (const auto& r : runs) jc.push_back(r.reference);
   nlohmann::json planners, out;
   for (size_t i = 0; i < PlannerNames().size(); ++i) {
-    std::vector<double> ratios, ju, hops;
+    std::vector<double> ratios, ju, hops, evals;
     for (const auto& r : runs) {
+      evals.push_back(r.evaluations[i]);
       ratios.push_back(r.reference > 0 ? r.utility[i] / r.reference : 1.0);
       ju.push_back(r.utility[i]);
       hops.push_back(r.far_hops[i]);
@@ -146,6 +149,7 @@ nlohmann::json Summarise(const std::vector<RunOut>& runs, int chosen) {
     nlohmann::json j = RatioJson(SummariseRatios(ratios));
     j["median_utility"] = Quantile(ju, 0.5);
     j["median_hops_last_planner"] = Quantile(hops, 0.5);
+    j["median_evaluations"] = Quantile(evals, 0.5);
     if (static_cast<int>(i) == chosen) {
       out = j;
       out["ratios"] = ratios;

@@ -27,7 +27,7 @@ struct LoopFlags {
   int budget = 5000;
   std::string order = "auto";
   double duration_s = 0;  // 0: the experiment's default
-  int threads = 2;  // results do not depend on it
+  int threads = 2;        // results do not depend on it
   double shadow_db = -1;  // < 0: the experiment's default
   double shadow_distance_m = -1;
 };
@@ -95,6 +95,8 @@ nlohmann::json RunPlanningGain(const CommonFlags& flags, const LoopFlags& f) {
   out["rms_ratio"] = Mean(rms_p) / Mean(rms_u);
   out["median_rms_planned_m"] = Quantile(rms_p, 0.5);
   out["median_rms_unplanned_m"] = Quantile(rms_u, 0.5);
+  out["rms_planned_runs_m"] = rms_p;
+  out["rms_unplanned_runs_m"] = rms_u;
   out["mi_planned"] = Mean(mi_p);
   out["mi_unplanned"] = Mean(mi_u);
   out["window_s"] = horizon;
