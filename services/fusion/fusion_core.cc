@@ -246,6 +246,11 @@ void FusionCore::OnBatchChunk(uint32_t vehicle, uint32_t request_id, bool last, 
   if (last) v.request_open = false;  // what is still missing is asked for again at once
 }
 
+void FusionCore::OnVehicleHeard(uint32_t vehicle, int64_t steady_ns) {
+  if (!KnownVehicle(vehicle)) return;
+  vehicles_[vehicle].last_heard_steady_ns = steady_ns;
+}
+
 void FusionCore::Flush() {
   if (!journal_->Flush()) health_.Counter("journal_errors").fetch_add(1);
 }
@@ -276,26 +281,36 @@ void FusionCore::DueEstimates(int64_t steady_ns, int64_t min_interval_ns,
 void FusionCore::DueRequests(int64_t now_ns, int64_t steady_ns,
                              std::vector<msg::BackfillRequest>* out) {
   for (auto& [vid, v] : vehicles_) {
-    if (v.held.missing_count() == 0) {
+    const int64_t alive_ns = static_cast<int64_t>(options_.link_alive_s * 1e9);
+    const int64_t retry_ns = static_cast<int64_t>(options_.backfill_retry_s * 1e9);
+    const bool live = v.last_live_steady_ns != 0 && steady_ns - v.last_live_steady_ns <= alive_ns;
+    const bool heard =
+        v.last_heard_steady_ns != 0 && steady_ns - v.last_heard_steady_ns <= alive_ns;
+    // Heard but quiet: its newest measurements may all have been lost (nothing after them shows
+    // the gap), so ask for everything after the highest held too, once per retry period.
+    const bool tail = heard && !live &&
+                      (v.last_tail_request_steady_ns == 0 ||
+                       steady_ns - v.last_tail_request_steady_ns >= retry_ns);
+    if (v.held.missing_count() == 0 && !tail) {
       v.gap_since_steady_ns = 0;
       v.request_open = false;
       continue;
     }
-    if (v.gap_since_steady_ns == 0) v.gap_since_steady_ns = steady_ns;
-    if (v.last_live_steady_ns == 0 ||
-        steady_ns - v.last_live_steady_ns > static_cast<int64_t>(options_.link_alive_s * 1e9))
-      continue;  // the link is not back yet: asking now would only add to the lost traffic
-    if (steady_ns - v.gap_since_steady_ns < static_cast<int64_t>(options_.gap_grace_s * 1e9))
-      continue;
-    if (v.request_open && steady_ns - v.request_progress_steady_ns <
-                              static_cast<int64_t>(options_.backfill_retry_s * 1e9))
-      continue;
+    if (!live && !heard) continue;  // the link is not back yet: asking now only adds lost traffic
+    if (v.held.missing_count() > 0) {
+      if (v.gap_since_steady_ns == 0) v.gap_since_steady_ns = steady_ns;
+      if (steady_ns - v.gap_since_steady_ns < static_cast<int64_t>(options_.gap_grace_s * 1e9))
+        continue;
+    }
+    if (!tail && v.request_open && steady_ns - v.request_progress_steady_ns < retry_ns) continue;
+    if (tail) v.last_tail_request_steady_ns = steady_ns;
     msg::BackfillRequest& r = out->emplace_back();
     r.vehicle_id(vid);
     r.stamp_ns(now_ns);
     r.node_id(options_.node_id);
     r.request_id(next_request_id_++);
     r.highest_seen(v.held.highest());
+    r.include_newer(tail);
     for (const auto& [first, last] : v.held.Missing(32)) {
       msg::SeqRange range;
       range.first(first);

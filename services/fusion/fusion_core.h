@@ -88,6 +88,9 @@ class FusionCore {
            int64_t steady_ns);
   /// A chunk of a backfill answer for `vehicle` arrived (after its samples were added).
   void OnBatchChunk(uint32_t vehicle, uint32_t request_id, bool last, int64_t steady_ns);
+  /// The vehicle's node was heard (its Heartbeat): the link to it is up even when no live
+  /// measurement arrives (its receiver is quiet, or every live sample was lost).
+  void OnVehicleHeard(uint32_t vehicle, int64_t steady_ns);
   /// Writes what was journalled since the last call (one write(2)). The journal may lag the
   /// in-memory state by what is queued: after a crash that tail is simply asked for again.
   void Flush();
@@ -130,6 +133,8 @@ class FusionCore {
   struct Vehicle {
     SeqSet held;
     int64_t last_live_steady_ns = 0;
+    int64_t last_heard_steady_ns = 0;  // its Heartbeat
+    int64_t last_tail_request_steady_ns = 0;
     int64_t gap_since_steady_ns = 0;  // when missing became non-zero (0: no gap)
     bool request_open = false;
     uint32_t request_id = 0;

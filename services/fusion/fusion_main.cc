@@ -117,6 +117,7 @@ class FusionNode final : public Node {
     live.profile = "RssiMeasurement_fusion";  // a deep queue (deploy/qos/meshsense.xml)
     rssi_reader_ = std::make_unique<dds::Reader<msg::RssiMeasurement>>(s.participant(), live);
     batch_reader_ = std::make_unique<dds::Reader<msg::MeasurementBatch>>(s.participant());
+    heartbeat_reader_ = std::make_unique<dds::Reader<msg::Heartbeat>>(s.participant());
     estimate_writer_ = std::make_unique<dds::Writer<msg::TargetEstimate>>(s.participant());
     request_writer_ = std::make_unique<dds::Writer<msg::BackfillRequest>>(s.participant());
     delivery_writer_ = std::make_unique<dds::Writer<msg::DeliveryReport>>(s.participant());
@@ -135,6 +136,10 @@ class FusionNode final : public Node {
     s.loop().Watch(rssi_reader_->data_condition(), [this] { OnLive(); });
     s.loop().Watch(batch_reader_->data_condition(), [this] { OnBackfill(); });
     s.loop().OnNotify(results_ready_, [this] { OnBatchResults(); });
+    // An aircraft's node id is its vehicle id (ARCHITECTURE.md): its heartbeat says the link is up.
+    s.loop().OnData(*heartbeat_reader_, [this](const msg::Heartbeat& h, const auto&) {
+      if (h.node_id() != options_.core.node_id) core_->OnVehicleHeard(h.node_id(), SteadyNowNs());
+    });
     // Trailing edge of the per-emitter rate limit (with no limit, estimates go out as input is
     // drained and nothing is ever held back).
     if (min_interval_ns_ > 0)
@@ -280,6 +285,7 @@ class FusionNode final : public Node {
   std::unique_ptr<FusionCore> core_;
   std::unique_ptr<dds::Reader<msg::RssiMeasurement>> rssi_reader_;
   std::unique_ptr<dds::Reader<msg::MeasurementBatch>> batch_reader_;
+  std::unique_ptr<dds::Reader<msg::Heartbeat>> heartbeat_reader_;
   std::unique_ptr<dds::Writer<msg::TargetEstimate>> estimate_writer_;
   std::unique_ptr<dds::Writer<msg::BackfillRequest>> request_writer_;
   std::unique_ptr<dds::Writer<msg::DeliveryReport>> delivery_writer_;

@@ -234,6 +234,12 @@ void IngestCore::OnBackfillRequest(const msg::BackfillRequest& r) {
     }
     if (c.first() <= c.last()) answer_.ranges.push_back(c);
   }
+  if (r.include_newer() && r.highest_seen() < last_seq_) {
+    msg::SeqRange c;
+    c.first(r.highest_seen() + 1);
+    c.last(last_seq_);
+    answer_.ranges.push_back(c);
+  }
   std::sort(answer_.ranges.begin(), answer_.ranges.end(),
             [](const msg::SeqRange& a, const msg::SeqRange& b) { return a.first() < b.first(); });
   answer_.next = answer_.ranges.empty() ? 0 : answer_.ranges[0].first();

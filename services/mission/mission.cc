@@ -96,6 +96,7 @@ class Mission {
  private:
   void Prepare();
   void MakeConfigs();
+  void Overrides(YAML::Node* n, std::initializer_list<const char*> sections) const;
   YAML::Node CommonConfig(uint32_t node_id, const std::string& ip) const;
   void StartSim();
   void StartNodes();
@@ -221,6 +222,18 @@ YAML::Node Mission::CommonConfig(uint32_t node_id, const std::string& ip) const 
   return n;
 }
 
+void Mission::Overrides(YAML::Node* n, std::initializer_list<const char*> sections) const {
+  // The scenario's own sections (planner:, fusion:, ...) override what the launcher generates.
+  const YAML::Node file = YAML::LoadFile(f_.scenario);
+  for (const char* sec : sections) {
+    const YAML::Node s = file[sec];
+    if (!s) continue;
+    if (!s.IsMap())
+      throw std::runtime_error(f_.scenario + ": " + sec + ": must be a map of that service's keys");
+    for (const auto& kv : s) (*n)[sec][kv.first.as<std::string>()] = YAML::Clone(kv.second);
+  }
+}
+
 void Mission::MakeConfigs() {
   std::vector<std::pair<uint32_t, uint32_t>> prio;  // (priority, id)
   for (const auto& a : scenario_.aircraft) prio.emplace_back(a.priority, a.id);
@@ -239,6 +252,7 @@ void Mission::MakeConfigs() {
     n["linkmon"]["position"].push_back(scenario_.base.x());
     n["linkmon"]["position"].push_back(scenario_.base.y());
     n["linkmon"]["position"].push_back(scenario_.base.z());
+    Overrides(&n, {"fusion", "linkmon"});
     nodes_[0].config = write("node-0", n);
   }
   for (const auto& a : scenario_.aircraft) {
@@ -280,6 +294,7 @@ void Mission::MakeConfigs() {
     pl["ga"]["max_evaluations"] = settings_.planner_evaluations;
     pl["ga"]["seed"] = f_.seed;
     n["linkmon"]["vehicle_id"] = a.id;
+    Overrides(&n, {"ingest", "gateway", "planner", "linkmon"});
     nodes_[a.id].config = write("node-" + std::to_string(a.id), n);
   }
   {
@@ -332,7 +347,9 @@ void Mission::StartSim() {
                                    "--duration",
                                    std::to_string(duration_s_ + drain_sim),
                                    "--receivers-off-after",
-                                   std::to_string(duration_s_)};
+                                   std::to_string(duration_s_),
+                                   "--udp-host",
+                                   sim_node_.ip};
   if (f_.seed_given) argv.insert(argv.end(), {"--seed", std::to_string(f_.seed)});
   Start("sim", argv, kSimNodeId, true);
   std::ifstream in(run_ + "/endpoints.json");
@@ -341,15 +358,15 @@ void Mission::StartSim() {
 }
 
 void Mission::StartNodes() {
-  // UDP autopilots: the sim chose the ports; patch the gateways' configs.
+  // The sim chose the UDP ports and wrote each gateway's connection (endpoints.json): merge it.
   for (const auto& a : scenario_.aircraft) {
-    if (a.autopilot != "udp") continue;
-    std::string remote;
+    json gw;
     for (const auto& e : endpoints_["aircraft"])
-      if (e.value("id", 0u) == a.id)
-        remote = e.value("udp_remote", e.value("autopilot_udp", std::string()));
+      if (e.value("id", 0u) == a.id) gw = e.value("gateway", json::object());
+    if (a.autopilot != "udp" || !gw.contains("udp")) continue;
     YAML::Node n = YAML::LoadFile(nodes_[a.id].config);
-    n["gateway"]["udp"]["remote"] = remote;
+    n["gateway"]["udp"]["remote"] = gw["udp"].value("remote", "");
+    n["gateway"]["udp"]["local"] = mesh_ ? nodes_[a.id].ip + ":0" : gw["udp"].value("local", "");
     YAML::Emitter em;
     em << n;
     std::ofstream(nodes_[a.id].config) << em.c_str() << "\n";
@@ -405,11 +422,16 @@ void Mission::UpdateMesh(bool perfect) {
 }
 
 bool Mission::Drained() const {
-  uint64_t produced = 0;
-  for (const auto& a : scenario_.aircraft)
-    produced += obs_->Counter(a.id, "ingest", "measurements");
-  const uint64_t held = obs_->Counter(0, "fusion", "held");
-  return produced > 0 && held >= produced;
+  // Every measurement each aircraft journalled (its ingest's last seq) is held by fusion and
+  // nothing is missing: the backfill is complete.
+  const auto d = obs_->Deliveries();
+  for (const auto& a : scenario_.aircraft) {
+    const uint64_t taken = obs_->Counter(a.id, "ingest", "last_seq");
+    auto it = d.find(a.id);
+    if (taken == 0) continue;  // an aircraft that never heard anything
+    if (it == d.end() || it->second.held < taken || it->second.missing > 0) return false;
+  }
+  return true;
 }
 
 void Mission::Progress(bool final_line) {
@@ -632,7 +654,9 @@ void Mission::WriteReport(const std::string& outcome) {
                                 obs_->Memory(start_ns_ + 60'000'000'000LL));
     std::ofstream(out_ + "/soak.json") << soak.dump(2) << "\n";
   }
-  const auto r = netns::RunCommand({"python3", PlotScript(), out_});
+  // Debian's interpreter, which sees Debian's matplotlib (a pyenv or venv python3 on PATH may not).
+  const std::string py = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  const auto r = netns::RunCommand({py, PlotScript(), out_});
   if (r.exit_code != 0) spdlog::warn("pictures failed: {}", r.output);
 }
 

@@ -178,6 +178,10 @@ json BuildReport(const ReportInput& in) {
                        {"fused_live", Current(in, 0, "fusion", "fused_live")},
                        {"duplicates_dropped", Total(in, 0, "fusion", "duplicates")}};
   r["services"] = {{"processes", in.processes}, {"restarts", in.restarts}};
+  // Every service's latest counters, "<node>-<service>" (node 0 = the ground station).
+  json counters = json::object();
+  for (const auto& [key, c] : in.health) counters[std::to_string(key.first) + "-" + key.second] = c;
+  r["counters"] = counters;
   return r;
 }
 

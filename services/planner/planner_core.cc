@@ -269,6 +269,11 @@ bool PlannerCore::BuildScenario(uint32_t k, planning::Scenario* s, planning::Pla
     if (!planning::Validate(one).empty()) continue;  // a broken estimate is not planned on
     if (static_cast<int>(s->targets.size()) < planning::kMaxTargets) s->targets.push_back(t);
   }
+  for (const auto& sp : c_.search) {
+    if (estimates_.count(sp.emitter_id)) continue;
+    if (static_cast<int>(s->targets.size()) < planning::kMaxTargets)
+      s->targets.push_back(sp.prior);
+  }
   const std::string v = planning::Validate(*s);
   if (!v.empty() && !s->targets.empty()) {
     *error = v;

@@ -47,6 +47,13 @@ struct PlannerConfig {
   double state_timeout_s = 30.0;
   /// Prefer the batch estimate when it is no older than the UKF's by more than this [s].
   double batch_preference_s = 10.0;
+  /// Where to look before the fusion center has an estimate: priors of expected emitters (the
+  /// mission's search area). An emitter's prior is dropped once an estimate of its id arrives.
+  struct SearchPrior {
+    uint32_t emitter_id = 0;
+    planning::TargetPrior prior;
+  };
+  std::vector<SearchPrior> search;
 };
 
 /// A vehicle's observed state (from VehicleState).

@@ -104,6 +104,17 @@ PlannerConfig ConfigFrom(const Config& c, uint32_t node_id) {
   p.ga.max_evaluations = c.GetInRange<int>("ga.max_evaluations", 5000, 10, 10000000);
   p.ga.seed = c.Get<uint64_t>("ga.seed", 1);
   p.state_timeout_s = c.GetInRange<double>("state_timeout_s", 30.0, 0.1, 3600.0);
+  for (const Config& t : c.Sections("search")) {
+    PlannerConfig::SearchPrior sp;
+    sp.emitter_id = t.Require<uint32_t>("emitter_id");
+    const double sigma = t.GetInRange<double>("sigma_m", 300.0, 1.0, 1e5);
+    sp.prior.sensor = planning::Sensor::kRssi;
+    sp.prior.mean = planning::Vec4(t.Require<double>("x_m"), t.Require<double>("y_m"),
+                                   t.GetInRange<double>("kappa", 11.5, -200.0, 200.0),
+                                   t.GetInRange<double>("alpha", 3.5, 0.5, 10.0));
+    sp.prior.cov = planning::Vec4(sigma * sigma, sigma * sigma, 1e-7, 2e-4).asDiagonal();
+    p.search.push_back(sp);
+  }
   return p;
 }
 

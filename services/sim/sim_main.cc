@@ -25,6 +25,8 @@ int main(int argc, char** argv) {
         app.add_option(
             "--receivers-off-after", flags.receivers_off_after_s,
             "sim seconds after which the emulated receivers fall silent (default: never)");
+        app.add_option("--udp-host", flags.udp_host,
+                       "address the emulated UDP autopilots bind to (default 127.0.0.1)");
       },
       true};
   return meshsense::ServiceMain(argc, argv, spec, [](meshsense::Service& s) {

@@ -239,9 +239,10 @@ void SimNode::SetUpEndpoint(Endpoint& e) {
         throw std::runtime_error("aircraft " + std::to_string(a.id) + ": " + err);
       e.autopilot_path = prefix + "-autopilot";
     } else {
-      e.udp = autopilot::BindUdp("127.0.0.1:" + std::to_string(a.udp_port), &e.udp_port, &err);
+      e.udp = autopilot::BindUdp(flags_.udp_host + ":" + std::to_string(a.udp_port), &e.udp_port,
+                                 &err);
       if (e.udp < 0) throw std::runtime_error("aircraft " + std::to_string(a.id) + ": " + err);
-      e.autopilot_path = "127.0.0.1:" + std::to_string(e.udp_port);
+      e.autopilot_path = flags_.udp_host + ":" + std::to_string(e.udp_port);
       std::ofstream(prefix + "-autopilot.udp") << e.autopilot_path << "\n";
     }
   }
@@ -272,7 +273,8 @@ void SimNode::WriteEndpoints() {
       g["serial"] = {{"device", e->autopilot_path}};
     } else if (e->spec->autopilot == "udp") {
       a["udp_port"] = e->udp_port;
-      g["udp"] = {{"local", "127.0.0.1:0"}, {"remote", e->autopilot_path}};
+      g["udp"] = {{"local", flags_.udp_host == "127.0.0.1" ? "127.0.0.1:0" : "0.0.0.0:0"},
+                  {"remote", e->autopilot_path}};
     } else {
       g["can"] = {{"socket_path", e->autopilot_path}};
     }

@@ -34,6 +34,9 @@ struct SimFlags {
   /// Emulated receivers fall silent after this many sim seconds (< 0: never). A mission uses it to
   /// end the flight's measurements while the clock keeps running for backfill.
   double receivers_off_after_s = -1;
+  /// Address the emulated UDP autopilots bind to (another namespace's gateway cannot reach the
+  /// simulator's loopback).
+  std::string udp_host = "127.0.0.1";
 };
 
 /// Topic name of the simulator's ground truth (VehicleState samples; mode is the emulated

@@ -84,6 +84,45 @@ TEST(FusionCore, LiveStreamConvergesAndEstimatesAreRateLimited) {
   EXPECT_EQ(c.held(), 1500u);
 }
 
+TEST(FusionCore, AQuietVehicleThatIsHeardIsAskedForEverythingAfterItsHighest) {
+  Health h;
+  FusionCore c(Options(TempJournal()), h);
+  std::mt19937 rng(3);
+  const int64_t now = kT0 + 100 * kS;
+  for (uint64_t seq = 1; seq <= 10; ++seq) c.Add(3, Sample(seq, rng), Source::kLive, now, kS);
+  std::vector<msg::BackfillRequest> req;
+  // Live samples still arriving: nothing is asked for.
+  c.OnVehicleHeard(3, kS);
+  c.DueRequests(now, kS + kS / 2, &req);
+  EXPECT_TRUE(req.empty());
+  // Quiet for longer than link_alive_s and not heard either: the link may be down, no request.
+  c.DueRequests(now, 10 * kS, &req);
+  EXPECT_TRUE(req.empty());
+  // Heard (its heartbeat) but quiet: ask for everything after seq 10, once per retry period.
+  c.OnVehicleHeard(3, 20 * kS);
+  c.DueRequests(now, 20 * kS, &req);
+  ASSERT_EQ(req.size(), 1u);
+  EXPECT_EQ(req[0].vehicle_id(), 3u);
+  EXPECT_TRUE(req[0].include_newer());
+  EXPECT_EQ(req[0].highest_seen(), 10u);
+  EXPECT_TRUE(req[0].missing().empty());
+  req.clear();
+  c.OnVehicleHeard(3, 21 * kS);
+  c.DueRequests(now, 21 * kS, &req);
+  EXPECT_TRUE(req.empty()) << "within the retry period";
+  c.OnVehicleHeard(3, 20 * kS + static_cast<int64_t>(Options("").backfill_retry_s * 1e9));
+  c.DueRequests(now, 20 * kS + static_cast<int64_t>(Options("").backfill_retry_s * 1e9), &req);
+  EXPECT_EQ(req.size(), 1u);
+  // A vehicle never heard of before (every live sample lost) that is heard: asked from seq 1.
+  req.clear();
+  c.OnVehicleHeard(4, 30 * kS);
+  c.DueRequests(now, 30 * kS, &req);
+  ASSERT_EQ(req.size(), 1u);
+  EXPECT_EQ(req[0].vehicle_id(), 4u);
+  EXPECT_EQ(req[0].highest_seen(), 0u);
+  EXPECT_TRUE(req[0].include_newer());
+}
+
 TEST(FusionCore, GapsAreAskedForOnceTheLinkIsBackAndBackfillFillsThem) {
   Health h;
   FusionCore c(Options(TempJournal()), h);

@@ -184,5 +184,28 @@ TEST(IngestCore, NewRequestSupersedesAndEmptyAnswerStillEnds) {
   EXPECT_TRUE(b.samples().empty());
 }
 
+TEST(IngestCore, IncludeNewerAnswersEverythingAfterTheHighestSeen) {
+  Health h;
+  IngestCore c(Options(TempJournal()), h);
+  std::vector<msg::RssiMeasurement> out;
+  std::string lines;
+  for (int i = 0; i < 30; ++i) lines += "1," + std::to_string(100 + i) + "\n";
+  Feed(c, lines, kT0, &out);
+  auto r = Request(1, {{2, 3}});
+  r.highest_seen(25);
+  r.include_newer(true);
+  c.OnBackfillRequest(r);
+  msg::MeasurementBatch b;
+  std::vector<uint64_t> seqs;
+  bool last = false;
+  for (int64_t t = kS; !last && t < 20 * kS; t += kS / 10)
+    while (c.NextBackfillChunk(t, 0, &b)) {
+      for (const auto& s : b.samples()) seqs.push_back(s.seq());
+      last = b.last();
+    }
+  ASSERT_TRUE(last);
+  EXPECT_EQ(seqs, (std::vector<uint64_t>{2, 3, 26, 27, 28, 29, 30}));
+}
+
 }  // namespace
 }  // namespace meshsense::ingest
