@@ -290,6 +290,7 @@ void Mission::MakeConfigs() {
     pl["base"].push_back(scenario_.base.y());
     pl["base"].push_back(scenario_.base.z());
     pl["rssi_sigma_db"] = scenario_.sigma_db;
+    pl["listen_radius_m"] = scenario_.listen_radius_m;
     pl["budget_s"] = settings_.planner_budget_s;
     pl["ga"]["max_evaluations"] = settings_.planner_evaluations;
     pl["ga"]["seed"] = f_.seed;
@@ -414,9 +415,16 @@ void Mission::UpdateMesh(bool perfect) {
     spdlog::warn("mesh update failed: {}", e.what());
   }
   json d = {{"t", static_cast<double>(obs_->sim_now_ns() - start_ns_) * 1e-9}};
+  const auto latest = obs_->LatestPositions();
   for (const auto& a : scenario_.aircraft) {
     auto it = drops.find({a.id, 0});
     d["beta"][std::to_string(a.id)] = 1.0 - (it == drops.end() ? 0.0 : it->second);
+    // The direct link alone (what the aircraft would have without relays).
+    auto p = latest.find(a.id);
+    const Eigen::Vector3d at =
+        p != latest.end() ? p->second : Eigen::Vector3d(a.x_m, a.y_m, a.altitude_m);
+    d["direct"][std::to_string(a.id)] =
+        perfect || settings_.comm == "perfect" ? 1.0 : scenario_.link.Beta((at - scenario_.base).norm());
   }
   drops_log_.push_back(d);
 }
@@ -522,6 +530,17 @@ int Mission::Run() {
       break;
     }
     if (now >= next_mesh_sim && MonotonicS() >= next_mesh_wall) {
+      // Counters at every mesh update, for the report's time series (what arrived live while
+      // which links held).
+      json c = {{"t", static_cast<double>(now - start_ns_) * 1e-9}};
+      const auto d = obs_->Deliveries();
+      for (const auto& a : scenario_.aircraft) {
+        const std::string v = std::to_string(a.id);
+        c["taken"][v] = obs_->Counter(a.id, "ingest", "last_seq");
+        auto it = d.find(a.id);
+        c["live"][v] = it == d.end() ? 0 : it->second.live;
+      }
+      counters_log_.push_back(c);
       UpdateMesh(false);
       next_mesh_sim = now + static_cast<int64_t>(settings_.mesh_update_s * 1e9);
       next_mesh_wall = MonotonicS() + 0.25;
@@ -534,18 +553,8 @@ int Mission::Run() {
         next_fault_sim = t + std::uniform_real_distribution<double>(30.0, 60.0)(rng);
       }
     }
-    // Counters once a second of wall time for the report's time series.
     if (MonotonicS() >= next_progress) {
       Progress(false);
-      json c = {{"t", static_cast<double>(now - start_ns_) * 1e-9}};
-      const auto d = obs_->Deliveries();
-      for (const auto& a : scenario_.aircraft) {
-        const std::string v = std::to_string(a.id);
-        c["taken"][v] = obs_->Counter(a.id, "ingest", "last_seq");
-        auto it = d.find(a.id);
-        c["live"][v] = it == d.end() ? 0 : it->second.live;
-      }
-      counters_log_.push_back(c);
       next_progress = MonotonicS() + 2.0;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));  // the launcher's polling period

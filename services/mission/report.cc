@@ -151,8 +151,27 @@ json BuildReport(const ReportInput& in) {
                {"missing", d.missing},
                {"delivery_ratio",
                 taken > 0 ? static_cast<double>(live) / static_cast<double>(taken) : 0.0}};
-    // Relay behaviour: the best route's hop count while the vehicle was far from the base is not
-    // observed directly; the planners' utilities and the link status are in timeseries.json.
+    // Relay behaviour (ch. 6.2.3): measurements that arrived live while the aircraft's own direct
+    // link to the base was below 5%, i.e. carried by the route through other aircraft.
+    {
+      uint64_t relayed = 0, prev_live = 0;
+      double prev_t = -1;
+      size_t k = 0;
+      for (const auto& c : in.counters) {
+        const double t = c.value("t", 0.0);
+        const uint64_t l = c["live"].value(v, uint64_t{0});
+        // The mesh sample in force over (prev_t, t]: the last one at or before prev_t.
+        while (k + 1 < in.drops.size() && in.drops[k + 1].value("t", 0.0) <= prev_t) ++k;
+        if (prev_t >= 0 && !in.drops.empty() && l > prev_live && t <= in.duration_s) {
+          const auto& m = in.drops[k];
+          const double direct = m.contains("direct") ? m["direct"].value(v, 1.0) : 1.0;
+          if (direct < 0.05) relayed += l - prev_live;
+        }
+        prev_live = std::max(prev_live, l);
+        prev_t = t;
+      }
+      jv["delivered_live_beyond_direct_range"] = relayed;
+    }
     auto lk = in.links.find({a.id, 0});
     if (lk != in.links.end() && !lk->second.empty()) {
       double sum = 0;

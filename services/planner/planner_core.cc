@@ -225,6 +225,7 @@ bool PlannerCore::BuildScenario(uint32_t k, planning::Scenario* s, planning::Pla
   s->dt_s = c_.step_s;
   s->steps = c_.steps;
   s->rssi_sigma_db = c_.rssi_sigma_db;
+  s->listen_radius_m = c_.listen_radius_m;
   s->measurements_per_step = c_.measurements_per_step;
   s->vehicles.clear();
   s->targets.clear();

@@ -39,6 +39,9 @@ struct PlannerConfig {
   models::LinkModel link_prior = models::LinkModel::Thesis();
   Eigen::Vector3d base = Eigen::Vector3d(0, 0, 2);
   double rssi_sigma_db = 2.9;
+  /// The receivers hear an emitter within this range (0: everywhere). With it, a vehicle with
+  /// nothing in earshot heads for the nearest target (planning::GaOptions::approach_weight).
+  double listen_radius_m = 800.0;
   double measurements_per_step = 5.0;  ///< beacons per second x step
   planning::GaOptions ga;              ///< max_seconds is a wall-clock budget
   models::Airframe airframe = models::Airframe::Tempest();
