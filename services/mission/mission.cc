@@ -423,8 +423,9 @@ void Mission::UpdateMesh(bool perfect) {
     auto p = latest.find(a.id);
     const Eigen::Vector3d at =
         p != latest.end() ? p->second : Eigen::Vector3d(a.x_m, a.y_m, a.altitude_m);
-    d["direct"][std::to_string(a.id)] =
-        perfect || settings_.comm == "perfect" ? 1.0 : scenario_.link.Beta((at - scenario_.base).norm());
+    d["direct"][std::to_string(a.id)] = perfect || settings_.comm == "perfect"
+                                            ? 1.0
+                                            : scenario_.link.Beta((at - scenario_.base).norm());
   }
   drops_log_.push_back(d);
 }

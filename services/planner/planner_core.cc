@@ -272,8 +272,7 @@ bool PlannerCore::BuildScenario(uint32_t k, planning::Scenario* s, planning::Pla
   }
   for (const auto& sp : c_.search) {
     if (estimates_.count(sp.emitter_id)) continue;
-    if (static_cast<int>(s->targets.size()) < planning::kMaxTargets)
-      s->targets.push_back(sp.prior);
+    if (static_cast<int>(s->targets.size()) < planning::kMaxTargets) s->targets.push_back(sp.prior);
   }
   const std::string v = planning::Validate(*s);
   if (!v.empty() && !s->targets.empty()) {

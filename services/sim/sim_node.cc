@@ -239,8 +239,8 @@ void SimNode::SetUpEndpoint(Endpoint& e) {
         throw std::runtime_error("aircraft " + std::to_string(a.id) + ": " + err);
       e.autopilot_path = prefix + "-autopilot";
     } else {
-      e.udp = autopilot::BindUdp(flags_.udp_host + ":" + std::to_string(a.udp_port), &e.udp_port,
-                                 &err);
+      e.udp =
+          autopilot::BindUdp(flags_.udp_host + ":" + std::to_string(a.udp_port), &e.udp_port, &err);
       if (e.udp < 0) throw std::runtime_error("aircraft " + std::to_string(a.id) + ": " + err);
       e.autopilot_path = flags_.udp_host + ":" + std::to_string(e.udp_port);
       std::ofstream(prefix + "-autopilot.udp") << e.autopilot_path << "\n";

@@ -62,8 +62,8 @@ TEST(Mission, TwoAircraftAtTenTimesOverTheEmulatedMeshConvergeRelayAndLoseNothin
   for (const char* k : {"processes", "restarts"}) EXPECT_TRUE(r["services"].contains(k));
   ASSERT_EQ(r["vehicles"].size(), 2u);
   for (const auto& v : r["vehicles"])
-    for (const char* k : {"id", "delivery_ratio", "measurements_taken", "delivered_live",
-                          "delivered_total"})
+    for (const char* k :
+         {"id", "delivery_ratio", "measurements_taken", "delivered_live", "delivered_total"})
       EXPECT_TRUE(v.contains(k)) << k;
   ASSERT_EQ(r["emitters"].size(), 1u);
   for (const char* k : {"id", "final_error_m", "rms_error_m", "final_nees"})
