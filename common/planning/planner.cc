@@ -189,10 +189,9 @@ GaResult OptimiseSlot(const Scenario& s, UtilityEvaluator* ev, int slot, const G
     const Aims aims = PursuitAims(s, others);
     const int keep = std::max(1, ga.population / 2);
     const int budget = counted ? static_cast<int>(share * ga.max_evaluations) : 500;
-    const auto deadline =
-        timed ? start + std::chrono::duration_cast<SteadyClock::duration>(
-                            std::chrono::duration<double>(share * ga.max_seconds))
-              : SteadyClock::time_point{};
+    const auto deadline = timed ? start + std::chrono::duration_cast<SteadyClock::duration>(
+                                              std::chrono::duration<double>(share * ga.max_seconds))
+                                : SteadyClock::time_point{};
     for (auto& sc : PursuitSearch(s, n, aims, static_cast<int>(s.targets.size()), f, budget, keep,
                                   &used, deadline))
       seeds.push_back(std::move(sc.u));

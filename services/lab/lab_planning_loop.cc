@@ -30,6 +30,7 @@ struct LoopFlags {
   int threads = 2;        // results do not depend on it
   double shadow_db = -1;  // < 0: the experiment's default
   double shadow_distance_m = -1;
+  bool trace = false;  // planning-gain: per-run error and range series in the JSON
 };
 
 double Mean(const std::vector<double>& v) {
@@ -95,6 +96,26 @@ nlohmann::json RunPlanningGain(const CommonFlags& flags, const LoopFlags& f) {
   out["rms_ratio"] = Mean(rms_p) / Mean(rms_u);
   out["median_rms_planned_m"] = Quantile(rms_p, 0.5);
   out["median_rms_unplanned_m"] = Quantile(rms_u, 0.5);
+  if (f.trace) {
+    // Per run and side: the fused error and the aircraft's horizontal range to the emitter,
+    // sampled every 5 s over the window.
+    nlohmann::json tr = nlohmann::json::array();
+    for (int r = 0; r < flags.runs; ++r) {
+      nlohmann::json run;
+      for (int side = 0; side < 2; ++side) {
+        const auto& x = res[2 * r + side];
+        const auto e = PlanningGainConfig(Rng::Derive(flags.seed, r), side == 0).emitters[0];
+        std::vector<double> err, range;
+        for (size_t i = 0; i < x.t_s.size() && x.t_s[i] <= horizon + 1e-9; i += 5) {
+          err.push_back(x.error_m[0][i]);
+          range.push_back(std::hypot(x.path[0][i][0] - e[0], x.path[0][i][1] - e[1]));
+        }
+        run[side == 0 ? "planned" : "unplanned"] = {{"error_m", err}, {"range_m", range}};
+      }
+      tr.push_back(run);
+    }
+    out["trace"] = tr;
+  }
   out["rms_planned_runs_m"] = rms_p;
   out["rms_unplanned_runs_m"] = rms_u;
   out["mi_planned"] = Mean(mi_p);
@@ -198,6 +219,7 @@ void RegisterPlanningLoopCommands(CLI::App& app) {
                            "waypoint pattern, RMS error over the first 3 minutes",
                            20, [](const CommonFlags& f) { return RunPlanningGain(f, gf); });
   LoopOptions(g, &gf);
+  g->add_flag("--trace", gf.trace, "add per-run error and range series (every 5 s) to the JSON");
 
   static LoopFlags cf;
   CLI::App* c = AddCommand(app, "comm-aware",
