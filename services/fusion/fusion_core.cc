@@ -256,9 +256,12 @@ void FusionCore::Flush() {
 }
 
 void FusionCore::DueEstimates(int64_t steady_ns, int64_t min_interval_ns,
-                              std::vector<msg::TargetEstimate>* out) {
+                              std::vector<msg::TargetEstimate>* out, int64_t refresh_ns) {
   for (auto& [id, e] : emitters_) {
-    if (!e.dirty || !e.ukf) continue;
+    if (!e.ukf || !e.ukf->initialized()) continue;
+    const bool refresh = refresh_ns > 0 && e.last_publish_steady_ns != 0 &&
+                         steady_ns - e.last_publish_steady_ns >= refresh_ns;
+    if (!e.dirty && !refresh) continue;
     if (e.last_publish_steady_ns != 0 && steady_ns - e.last_publish_steady_ns < min_interval_ns)
       continue;
     e.dirty = false;

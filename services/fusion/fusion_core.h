@@ -101,8 +101,10 @@ class FusionCore {
 
   /// UKF estimates of emitters updated since their last publication, at most one per emitter
   /// per `min_interval_ns` (steady time).
+  /// Also an unchanged estimate once `refresh_ns` has passed since its last publication (> 0), so
+  /// planners and operators see a live ground station while no measurement arrives.
   void DueEstimates(int64_t steady_ns, int64_t min_interval_ns,
-                    std::vector<msg::TargetEstimate>* out);
+                    std::vector<msg::TargetEstimate>* out, int64_t refresh_ns = 0);
   /// Backfill requests due now (one per vehicle with gaps whose link is back).
   void DueRequests(int64_t now_ns, int64_t steady_ns, std::vector<msg::BackfillRequest>* out);
   /// Batch jobs for emitters with new measurements: all of them when `periodic`, else only those

@@ -39,6 +39,8 @@ struct NodeOptions {
   FusionOptions core;
   estimation::BatchOptions batch;
   double estimate_min_interval_s = 0.1;
+  double estimate_refresh_s =
+      0.5;  ///< republish an unchanged estimate this often (wall s; 0: never)
   double batch_period_s = 5.0;
   double batch_settle_s = 0.5;
   double backfill_period_s = 0.25;
@@ -96,6 +98,7 @@ NodeOptions ReadOptions(Service& s) {
   n.batch.r_db2 = o.tuning.r_db2;
   n.batch.max_iterations = c.GetInRange<int>("batch_max_iterations", 50, 1, 10000);
   n.estimate_min_interval_s = c.GetInRange<double>("estimate_min_interval_s", 0.1, 0.0, 60.0);
+  n.estimate_refresh_s = c.GetInRange<double>("estimate_refresh_s", 0.5, 0.0, 3600.0);
   n.batch_period_s = c.GetInRange<double>("batch_period_s", 5.0, 0.05, 3600.0);
   n.batch_settle_s = c.GetInRange<double>("batch_settle_s", 0.5, 0.0, 600.0);
   n.backfill_period_s = c.GetInRange<double>("backfill_period_s", 0.25, 0.01, 60.0);
@@ -133,6 +136,9 @@ class FusionNode final : public Node {
     h.Set("missing", core_->missing());
 
     min_interval_ns_ = static_cast<int64_t>(options_.estimate_min_interval_s * 1e9);
+    refresh_ns_ = static_cast<int64_t>(options_.estimate_refresh_s * 1e9);
+    if (refresh_ns_ > 0)
+      s.loop().Every(wall_, options_.estimate_refresh_s, [this] { PublishEstimates(); });
     s.loop().Watch(rssi_reader_->data_condition(), [this] { OnLive(); });
     s.loop().Watch(batch_reader_->data_condition(), [this] { OnBackfill(); });
     s.loop().OnNotify(results_ready_, [this] { OnBatchResults(); });
@@ -187,7 +193,7 @@ class FusionNode final : public Node {
 
   void PublishEstimates() {
     estimates_.clear();
-    core_->DueEstimates(SteadyNowNs(), min_interval_ns_, &estimates_);
+    core_->DueEstimates(SteadyNowNs(), min_interval_ns_, &estimates_, refresh_ns_);
     for (const auto& e : estimates_) {
       if (estimate_writer_->Write(e))
         estimates_ukf_->fetch_add(1, std::memory_order_relaxed);
@@ -292,6 +298,7 @@ class FusionNode final : public Node {
   dds::Notifier results_ready_;
   std::unique_ptr<BatchWorker> worker_;
   int64_t min_interval_ns_ = 0;
+  int64_t refresh_ns_ = 0;
   std::vector<msg::TargetEstimate> estimates_;
   std::vector<msg::BackfillRequest> requests_out_;
   std::vector<BatchJob> jobs_;

@@ -129,6 +129,7 @@ class Mission {
   std::vector<json> counters_log_;
   // soak
   int faults_injected_ = 0;
+  int kills_ = 0;
   std::vector<json> fault_log_;
   uint32_t partitioned_ = 0;
   int64_t partition_end_ns_ = 0;
@@ -605,17 +606,34 @@ void Mission::EndPartitionIfDue() {
 
 void Mission::InjectFault(std::mt19937_64& rng) {
   const double t = static_cast<double>(obs_->sim_now_ns() - start_ns_) * 1e-9;
-  const std::string kind =
-      f_.faults[std::uniform_int_distribution<size_t>(0, f_.faults.size() - 1)(rng)];
+  // The kinds that apply now: a partition needs the emulated mesh and none already on; there is
+  // no Discovery Server to kill (discovery is by unicast initial peers), so `discovery` never
+  // applies and is reported as skipped.
+  std::vector<std::string> kinds;
+  for (const auto& k : f_.faults) {
+    if (k == "kill") kinds.push_back(k);
+    if (k == "partition" && mesh_ && partitioned_ == 0) kinds.push_back(k);
+  }
+  if (kinds.empty()) return;
+  const std::string kind = kinds[std::uniform_int_distribution<size_t>(0, kinds.size() - 1)(rng)];
   json entry = {{"t", t}, {"fault", kind}};
   if (kind == "kill") {
     auto names = sup_->Names();
     names.erase(std::remove(names.begin(), names.end(), "sim"), names.end());
+    // The first kill takes a planner, so the gateway's plan-ran-out loiter is exercised in every
+    // soak; later ones any service.
+    if (kills_ == 0) {
+      std::vector<std::string> planners;
+      for (const auto& n : names)
+        if (n.size() > 8 && n.compare(n.size() - 8, 8, "-planner") == 0) planners.push_back(n);
+      if (!planners.empty()) names = planners;
+    }
     const std::string victim =
         names[std::uniform_int_distribution<size_t>(0, names.size() - 1)(rng)];
     sup_->Kill(victim, SIGKILL);
+    ++kills_;
     entry["process"] = victim;
-  } else if (kind == "partition" && mesh_ && partitioned_ == 0) {
+  } else {
     std::vector<uint32_t> ids;
     for (const auto& a : scenario_.aircraft) ids.push_back(a.id);
     partitioned_ = ids[std::uniform_int_distribution<size_t>(0, ids.size() - 1)(rng)];
@@ -624,8 +642,6 @@ void Mission::InjectFault(std::mt19937_64& rng) {
     UpdateMesh(false);
     entry["node"] = partitioned_;
     entry["duration_s"] = len;
-  } else {
-    return;  // e.g. a partition while one is on, or discovery without a discovery server
   }
   ++faults_injected_;
   fault_log_.push_back(entry);
@@ -662,6 +678,13 @@ void Mission::WriteReport(const std::string& outcome) {
   if (f_.soak) {
     json soak = BuildSoakReport(in, faults_injected_, fault_log_,
                                 obs_->Memory(start_ns_ + 60'000'000'000LL));
+    json skipped = json::object();
+    for (const auto& k : f_.faults)
+      if (k == "discovery")
+        skipped[k] = "no Discovery Server to kill: discovery is by unicast initial peers";
+      else if (k == "partition" && !mesh_)
+        skipped[k] = "no emulated mesh (--mesh ideal)";
+    soak["faults_not_applicable"] = skipped;
     std::ofstream(out_ + "/soak.json") << soak.dump(2) << "\n";
   }
   // Debian's interpreter, which sees Debian's matplotlib (a pyenv or venv python3 on PATH may not).

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   MissionFlags run, soak;
   soak.soak = true;
+  soak.speed = 1.0;  // a soak runs in real time (memory and restarts against the wall clock)
   std::string faults = "kill,partition";
   auto common = [](CLI::App* c, MissionFlags& f) {
     c->add_option("scenario", f.scenario, "scenario file (deploy/scenarios/*.yaml)")

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
+#include <set>
 
+#include "common/models/bearing.h"
 #include "common/planning/planner.h"
 #include "common/planning/utility.h"
 
@@ -251,6 +254,7 @@ bool PlannerCore::BuildScenario(uint32_t k, planning::Scenario* s, planning::Pla
     s->vehicles.push_back(vs);
     start->push_back(rates);
   }
+  std::set<uint32_t> planned;  // emitters with a usable estimate
   for (const auto& [id, by_kind] : estimates_) {
     const EstimateRecord* best = nullptr;
     auto ukf = by_kind.find(false);
@@ -264,14 +268,18 @@ bool PlannerCore::BuildScenario(uint32_t k, planning::Scenario* s, planning::Pla
     planning::TargetPrior t;
     t.sensor = planning::Sensor::kRssi;
     t.mean = best->mean;
+    // Symmetric, with a floor under each variance: a well-determined batch estimate's kappa and
+    // alpha variances can be so small that the Cholesky of the planner's information fails.
     t.cov = 0.5 * (best->cov + best->cov.transpose());
+    t.cov.diagonal() += planning::Vec4(1e-2, 1e-2, 1e-9, 1e-9);
     planning::Scenario one = *s;
     one.targets = {t};
     if (!planning::Validate(one).empty()) continue;  // a broken estimate is not planned on
+    planned.insert(id);
     if (static_cast<int>(s->targets.size()) < planning::kMaxTargets) s->targets.push_back(t);
   }
   for (const auto& sp : c_.search) {
-    if (estimates_.count(sp.emitter_id)) continue;
+    if (planned.count(sp.emitter_id)) continue;
     if (static_cast<int>(s->targets.size()) < planning::kMaxTargets) s->targets.push_back(sp.prior);
   }
   const std::string v = planning::Validate(*s);
@@ -280,6 +288,29 @@ bool PlannerCore::BuildScenario(uint32_t k, planning::Scenario* s, planning::Pla
     return false;
   }
   return true;
+}
+
+std::vector<double> PlannerCore::PursuitRates(const planning::Scenario& s, int me) const {
+  const planning::VehicleState& v = s.vehicles[me];
+  models::Pose2 pose{v.x_m, v.y_m, v.psi_rad};
+  // The nearest target (by its mean) from where the aircraft starts.
+  double gx = pose.x_m, gy = pose.y_m, best = std::numeric_limits<double>::infinity();
+  for (const auto& t : s.targets) {
+    const double d = std::hypot(t.mean[0] - pose.x_m, t.mean[1] - pose.y_m);
+    if (d < best) {
+      best = d;
+      gx = t.mean[0];
+      gy = t.mean[1];
+    }
+  }
+  std::vector<double> u(static_cast<size_t>(s.steps));
+  for (int t = 0; t < s.steps; ++t) {
+    const double want = std::atan2(gy - pose.y_m, gx - pose.x_m);
+    const double err = models::WrapAngle(want - pose.psi_rad);
+    u[t] = std::clamp(err / s.dt_s, -v.omega_max_rps, v.omega_max_rps);
+    pose = models::UnicycleStep(pose, u[t], v.v0_mps, s.dt_s);
+  }
+  return u;
 }
 
 PlannerCore::Decision PlannerCore::Tick(int64_t now_ns, double wall_budget_s) {
@@ -327,6 +358,18 @@ PlannerCore::Decision PlannerCore::Tick(int64_t now_ns, double wall_budget_s) {
     ga.seed = Mix(Mix(c_.ga.seed, k), c_.vehicle_id);
     ga.max_seconds = wall_budget_s;
     r = planning::RefineBestResponse(s, initial, /*rounds=*/1, ga, {me});
+    // Transit: when nothing in the horizon adds information (every target out of earshot, or
+    // already localised), a plan that heads for the nearest target is as good as the optimum and
+    // keeps the aircraft where its measurements will matter instead of wherever the flat
+    // utility left it.
+    planning::Plan transit = r.plan;
+    transit[me] = PursuitRates(s, me);
+    const double jt = planning::EvaluatePlan(s, transit);
+    if (jt >= r.utility - std::max(1e-6, 1e-3 * std::abs(r.utility))) {
+      r.plan = transit;
+      r.utility = jt;
+      d.why += d.why.empty() ? "transit" : ", transit";
+    }
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

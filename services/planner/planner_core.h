@@ -128,6 +128,8 @@ class PlannerCore {
   /// deterministic).
   Decision Tick(int64_t now_ns, double wall_budget_s = 0.0);
 
+  /// Turn rates that head for the nearest target (the transit plan).
+  std::vector<double> PursuitRates(const planning::Scenario& s, int me) const;
   /// The priority order for epoch k (vehicle ids) and this vehicle's position in it (-1: absent).
   std::vector<uint32_t> Order(uint32_t k) const;
   int Position(const std::vector<uint32_t>& order) const;

@@ -186,7 +186,8 @@ void PlannerNode::Tick() {
   if (!d.plan) return;
   auto& h = s_.health();
   h.Counter("epochs").fetch_add(1);
-  if (d.why == "deadline") h.Counter("deadline_epochs").fetch_add(1);
+  if (d.why.rfind("deadline", 0) == 0) h.Counter("deadline_epochs").fetch_add(1);
+  if (d.why.find("transit") != std::string::npos) h.Counter("transit_epochs").fetch_add(1);
   h.Counter("missing_plans").fetch_add(static_cast<uint64_t>(d.missing));
   const uint64_t ms = static_cast<uint64_t>(std::llround(d.result.planning_time_s * 1000.0));
   h.Set("planning_ms_last", ms);
