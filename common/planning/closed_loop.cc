@@ -6,6 +6,7 @@
 
 #include <Eigen/Cholesky>
 
+#include "common/estimation/gaussian_sum.h"
 #include "common/estimation/random.h"
 #include "common/estimation/simulate.h"
 #include "common/estimation/ukf.h"
@@ -63,14 +64,22 @@ ClosedLoopResult RunClosedLoop(const ClosedLoopConfig& c) {
 
   estimation::RssiTuning tuning = c.tuning;
   tuning.p0 = c.initial_cov;
-  std::vector<std::unique_ptr<estimation::RssiUkf>> fused, all;
+  std::vector<std::unique_ptr<estimation::RssiEstimator>> fused, all;
   std::vector<double> last_fused(ne, 0.0), last_all(ne, 0.0);
+  auto make = [&](const Vec4& mean) -> std::unique_ptr<estimation::RssiEstimator> {
+    if (c.gaussian_sum) {
+      auto f = std::make_unique<estimation::RssiGaussianSumUkf>(tuning, c.ukf);
+      if (f->InitializeGaussian(mean, c.initial_cov) != estimation::Status::kOk) return nullptr;
+      return f;
+    }
+    auto f = std::make_unique<estimation::RssiUkf>(tuning, c.ukf);
+    if (f->Reset(mean, c.initial_cov) != estimation::Status::kOk) return nullptr;
+    return f;
+  };
   for (int j = 0; j < ne; ++j) {
-    fused.push_back(std::make_unique<estimation::RssiUkf>(tuning, c.ukf));
-    all.push_back(std::make_unique<estimation::RssiUkf>(tuning, c.ukf));
-    if (fused[j]->Reset(c.initial_means[j], c.initial_cov) != estimation::Status::kOk ||
-        all[j]->Reset(c.initial_means[j], c.initial_cov) != estimation::Status::kOk)
-      return out;
+    fused.push_back(make(c.initial_means[j]));
+    all.push_back(make(c.initial_means[j]));
+    if (!fused.back() || !all.back()) return out;
   }
   const double logdet0 = LogDet(c.initial_cov);
   estimation::Rng rng(c.seed);

@@ -48,6 +48,10 @@ struct ClosedLoopConfig {
   /// The base's filter: the thesis tuning (Q, R; P0 = initial_cov) and sigma-point weights.
   estimation::RssiTuning tuning = estimation::RssiTuning::Thesis();
   estimation::UkfParams ukf = estimation::UkfParams::Default();
+  /// The base's filter per emitter: a single UKF (the thesis's) or the fusion service's default,
+  /// the Gaussian-sum UKF started from N(initial mean, initial_cov) split into components
+  /// (RssiGaussianSumUkf::InitializeGaussian).
+  bool gaussian_sum = false;
   /// Vehicles flying a scripted turn-rate law instead of the planner (the unplanned flights):
   /// scripted[n](t, pose) -> turn rate, or empty for a planned vehicle. Empty vector: all planned.
   std::vector<std::function<double(double, const models::Pose2&)>> scripted;

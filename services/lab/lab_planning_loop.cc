@@ -30,7 +30,8 @@ struct LoopFlags {
   int threads = 2;        // results do not depend on it
   double shadow_db = -1;  // < 0: the experiment's default
   double shadow_distance_m = -1;
-  bool trace = false;  // planning-gain: per-run error and range series in the JSON
+  bool trace = false;          // planning-gain: per-run error and range series in the JSON
+  std::string filter = "ukf";  // the base's filter: ukf (the thesis's) or gs-ukf
 };
 
 double Mean(const std::vector<double>& v) {
@@ -65,6 +66,7 @@ void Configure(ClosedLoopConfig* c, const LoopFlags& f) {
   if (f.duration_s > 0) c->duration_s = f.duration_s;
   if (f.shadow_db >= 0) c->shadow_sigma_db = f.shadow_db;
   if (f.shadow_distance_m > 0) c->shadow_distance_m = f.shadow_distance_m;
+  c->gaussian_sum = f.filter == "gs-ukf";
 }
 
 nlohmann::json RunPlanningGain(const CommonFlags& flags, const LoopFlags& f) {
@@ -123,6 +125,7 @@ nlohmann::json RunPlanningGain(const CommonFlags& flags, const LoopFlags& f) {
   out["window_s"] = horizon;
   out["shadow_db"] = f.shadow_db >= 0 ? f.shadow_db : 4.0;
   out["budget_per_epoch"] = f.budget;
+  out["filter"] = f.filter;
   return out;
 }
 
@@ -194,6 +197,7 @@ nlohmann::json RunCommAware(const CommonFlags& flags, const LoopFlags& f) {
   out["duration_s"] = aware.front().t_s.back();
   out["order"] = f.order;
   out["budget_per_vehicle"] = f.budget;
+  out["filter"] = f.filter;
   if (chain) out["relay_chain_hops"] = out["comm_aware"]["max_route_hops"];
   return out;
 }
@@ -208,6 +212,8 @@ void LoopOptions(CLI::App* c, LoopFlags* f) {
   c->add_option("--shadow-db", f->shadow_db,
                 "correlated log-normal shadowing std [dB] (0: MODELS.md's white Gaussian channel)");
   c->add_option("--shadow-distance", f->shadow_distance_m, "shadowing decorrelation distance [m]");
+  c->add_option("--filter", f->filter, "the base's filter: ukf (the thesis's) or gs-ukf")
+      ->check(CLI::IsMember({"ukf", "gs-ukf"}));
 }
 
 }  // namespace
