@@ -282,6 +282,16 @@ bool PlannerCore::BuildScenario(uint32_t k, planning::Scenario* s, planning::Pla
     if (planned.count(sp.emitter_id)) continue;
     if (static_cast<int>(s->targets.size()) < planning::kMaxTargets) s->targets.push_back(sp.prior);
   }
+  // Plan to be within earshot of where the emitter probably is, not just of its mean: the
+  // radius shrinks by listen_margin_sigmas of the least certain target's position (at least to a
+  // quarter of it), so a vague search prior draws the aircraft in instead of to its rim.
+  if (c_.listen_radius_m > 0 && c_.listen_margin_sigmas > 0) {
+    double sigma = 0;
+    for (const auto& t : s->targets)
+      sigma = std::max(sigma, std::sqrt(std::max(0.0, 0.5 * (t.cov(0, 0) + t.cov(1, 1)))));
+    s->listen_radius_m =
+        std::max(0.25 * c_.listen_radius_m, c_.listen_radius_m - c_.listen_margin_sigmas * sigma);
+  }
   const std::string v = planning::Validate(*s);
   if (!v.empty() && !s->targets.empty()) {
     *error = v;

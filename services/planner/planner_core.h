@@ -42,6 +42,8 @@ struct PlannerConfig {
   /// The receivers hear an emitter within this range (0: everywhere). With it, a vehicle with
   /// nothing in earshot heads for the nearest target (planning::GaOptions::approach_weight).
   double listen_radius_m = 800.0;
+  /// Planning radius = listen_radius_m - this many sigmas of the least certain target position.
+  double listen_margin_sigmas = 2.0;
   double measurements_per_step = 5.0;  ///< beacons per second x step
   planning::GaOptions ga;              ///< max_seconds is a wall-clock budget
   models::Airframe airframe = models::Airframe::Tempest();
