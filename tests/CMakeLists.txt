@@ -4,3 +4,4 @@ meshsense_library(test_support
   PUBLIC_DEPS Threads::Threads meshsense::service)
 target_compile_definitions(meshsense_test_support PRIVATE MESHSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_subdirectory(integration)
+add_subdirectory(soak)

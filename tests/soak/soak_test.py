@@ -1,0 +1,47 @@
+#!/usr/bin/python3
+"""Soak with faults (issue 8): meshsense-mission soak over the emulated mesh, then every requirement
+checked on soak.json and on the machine. Usage: soak_test.py BIN_DIR SOURCE_DIR DURATION_S"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+bin_dir, src, duration = sys.argv[1], sys.argv[2], float(sys.argv[3])
+if os.geteuid() != 0 or subprocess.run(["ip", "netns", "list"], capture_output=True).returncode:
+    print("SKIP: the soak needs root and ip netns (network namespaces)")
+    sys.exit(77)
+out = tempfile.mkdtemp(prefix="meshsense-soak-") + "/soak"
+cmd = [f"{bin_dir}/meshsense-mission", "soak", f"{src}/deploy/scenarios/default.yaml", "--out", out,
+       "--duration", str(int(duration)), "--faults", "kill,partition,discovery", "--seed", "1"]
+print(" ".join(cmd), flush=True)
+p = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+err = p.communicate(timeout=duration * 2 + 600)[1]
+print(err[-4000:])
+failures = []
+def check(ok, what):
+    print(("PASS: " if ok else "FAIL: ") + what)
+    if not ok:
+        failures.append(what)
+check(p.returncode == 0, f"meshsense-mission soak exited {p.returncode}")
+s = json.load(open(f"{out}/soak.json"))
+m = s["measurements"]
+check(s["duration_s"] >= duration, f"duration {s['duration_s']} >= {duration}")
+want_faults = 5 if duration >= 300 else 1
+check(s["faults_injected"] >= want_faults, f"faults injected {s['faults_injected']} >= {want_faults}")
+check(s["restarts"] >= 1, f"restarts {s['restarts']} >= 1")
+check(m["produced"] > 0, f"measurements produced {m['produced']} > 0")
+check(m["lost"] == 0, f"measurements lost {m['lost']} == 0")
+check(m["fused"] == m["produced"], f"fused {m['fused']} == produced {m['produced']} (each exactly once)")
+check(s["failsafe_engagements"] >= 1, f"gateway loiter engaged {s['failsafe_engagements']} >= 1 times")
+check(s["max_estimate_gap_s"] <= 10, f"max estimate gap outside partitions {s['max_estimate_gap_s']:.1f} s <= 10 s")
+grown = {k: v for k, v in s.get("memory", {}).items() if v["growth"] > 0.10}
+check(s.get("memory_within_10pct", False), f"resident memory within 10% of its value after warm-up (over: {grown})")
+# No leaked processes or namespaces.
+left = subprocess.run(["pgrep", "-f", out], capture_output=True, text=True).stdout.split()
+check(not left, f"no process of the soak left running ({left})")
+ns = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
+check(f"ms{p.pid}-" not in ns, "the soak's network namespaces are removed")
+print(json.dumps({k: s[k] for k in ("duration_s", "faults_injected", "restarts", "measurements",
+                                     "max_estimate_gap_s", "failsafe_engagements", "rejected_inputs")}))
+sys.exit(1 if failures else 0)
