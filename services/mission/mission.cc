@@ -308,7 +308,13 @@ void Mission::MakeConfigs() {
 
 std::vector<std::string> Mission::Prefix(uint32_t node) const {
   if (!mesh_) return {};
-  return node == kSimNodeId ? mesh_->Exec(netns::kSimNode) : mesh_->Exec(node);
+  // The node's network namespace, and a PID and mount namespace of the process's own (it is PID
+  // 1 there and sees only its own /proc); --kill-child: it dies with its wrapper.
+  auto p = node == kSimNodeId ? mesh_->Exec(netns::kSimNode) : mesh_->Exec(node);
+  for (const char* a :
+       {"unshare", "--pid", "--fork", "--kill-child=SIGTERM", "--mount", "--mount-proc", "--"})
+    p.push_back(a);
+  return p;
 }
 
 void Mission::Start(const std::string& name, std::vector<std::string> argv, uint32_t node_id,

@@ -32,8 +32,8 @@ double PosNees(const EstimateSample& s, const sim::EmitterSpec& e) {
 }
 
 // 0.5 ln det(P0) / det(P): the information an estimate holds beyond the prior [nats].
-double Information(const Eigen::Matrix4d& p) {
-  const double a = PriorCovariance().determinant(), b = p.determinant();
+double Information(const Eigen::Matrix4d& p, double listen_radius_m) {
+  const double a = PriorCovariance(listen_radius_m).determinant(), b = p.determinant();
   if (!(a > 0) || !(b > 0)) return 0;
   return 0.5 * std::log(a / b);
 }
@@ -59,7 +59,11 @@ uint64_t Current(const ReportInput& in, uint32_t node, const std::string& svc,
 
 }  // namespace
 
-Eigen::Matrix4d PriorCovariance() { return Eigen::Vector4d(2e4, 2e4, 1e-7, 2e-4).asDiagonal(); }
+Eigen::Matrix4d PriorCovariance(double listen_radius_m) {
+  // Uniform over the listening disc: variance R^2 / 4 per axis; kappa, alpha as fusion's P0.
+  const double v = listen_radius_m * listen_radius_m / 4.0;
+  return Eigen::Vector4d(v, v, 1e-7, 2e-4).asDiagonal();
+}
 
 json BuildReport(const ReportInput& in) {
   const auto& sc = *in.scenario;
@@ -120,9 +124,9 @@ json BuildReport(const ReportInput& in) {
     if (live_end) {
       je["final_error_live_m"] = PosError(*live_end, e);
       je["final_nees_live"] = PosNees(*live_end, e);
-      mi_live += Information(live_end->cov);
+      mi_live += Information(live_end->cov, sc.listen_radius_m);
     }
-    mi_total += Information(final->cov);
+    mi_total += Information(final->cov, sc.listen_radius_m);
     r["emitters"].push_back(je);
   }
   // Mutual information that reached the base during the flight (live UKF), and with every

@@ -37,8 +37,10 @@ struct ReportInput {
   std::string outcome;
 };
 
-/// The initial covariance the fusion center starts from (MODELS.md eq. 5.2).
-Eigen::Matrix4d PriorCovariance();
+/// What the fusion center knows at an emitter's first measurement: somewhere in the listening disc
+/// of the aircraft that heard it (its Gaussian-sum UKF starts there), kappa and alpha with P0's
+/// variances (MODELS.md eq. 5.2). The report's mutual information is 0.5 log det(this) / det(P).
+Eigen::Matrix4d PriorCovariance(double listen_radius_m);
 
 nlohmann::json BuildReport(const ReportInput& in);
 nlohmann::json BuildTimeSeries(const ReportInput& in);

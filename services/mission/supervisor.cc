@@ -51,6 +51,7 @@ void Supervisor::Spawn(Proc& p) {
   if (pid == 0) {
     prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (getppid() != parent) _exit(127);
+    setpgid(0, 0);  // its own process group: signals reach a wrapper (unshare) and its child
     sigset_t none;
     sigemptyset(&none);
     sigprocmask(SIG_SETMASK, &none, nullptr);
@@ -64,6 +65,7 @@ void Supervisor::Spawn(Proc& p) {
     _exit(127);
   }
   close(fd);
+  setpgid(pid, pid);  // (also here: no race with the first signal)
   p.pid = pid;
   p.started_s = MonotonicS();
 }
@@ -125,9 +127,9 @@ void Supervisor::Stop(const std::string& name, double grace_s) {
     if (p.spec.name != name) continue;
     p.wanted = false;
     if (p.pid <= 0) continue;
-    kill(p.pid, SIGTERM);
+    kill(-p.pid, SIGTERM);
     if (!WaitGone(p.pid, grace_s)) {
-      kill(p.pid, SIGKILL);
+      kill(-p.pid, SIGKILL);
       WaitGone(p.pid, 5.0);
     }
     p.pid = -1;
@@ -137,14 +139,14 @@ void Supervisor::Stop(const std::string& name, double grace_s) {
 int Supervisor::StopAll(double grace_s) {
   for (auto& p : procs_) p.wanted = false;
   for (auto it = procs_.rbegin(); it != procs_.rend(); ++it)
-    if (it->pid > 0) kill(it->pid, SIGTERM);
+    if (it->pid > 0) kill(-it->pid, SIGTERM);
   const double end = MonotonicS() + grace_s;
   int killed = 0;
   for (auto& p : procs_) {
     if (p.pid <= 0) continue;
     if (!WaitGone(p.pid, std::max(0.0, end - MonotonicS()))) {
       spdlog::warn("{} did not stop within {:.1f} s: SIGKILL", p.spec.name, grace_s);
-      kill(p.pid, SIGKILL);
+      kill(-p.pid, SIGKILL);
       WaitGone(p.pid, 5.0);
       ++killed;
     }
@@ -155,7 +157,7 @@ int Supervisor::StopAll(double grace_s) {
 
 bool Supervisor::Kill(const std::string& name, int sig) {
   for (auto& p : procs_)
-    if (p.spec.name == name && p.pid > 0) return kill(p.pid, sig) == 0;
+    if (p.spec.name == name && p.pid > 0) return kill(-p.pid, sig) == 0;
   return false;
 }
 

@@ -43,7 +43,7 @@ struct PlannerConfig {
   /// nothing in earshot heads for the nearest target (planning::GaOptions::approach_weight).
   double listen_radius_m = 800.0;
   /// Planning radius = listen_radius_m - this many sigmas of the least certain target position.
-  double listen_margin_sigmas = 2.0;
+  double listen_margin_sigmas = 1.0;
   double measurements_per_step = 5.0;  ///< beacons per second x step
   planning::GaOptions ga;              ///< max_seconds is a wall-clock budget
   models::Airframe airframe = models::Airframe::Tempest();

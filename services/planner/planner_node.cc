@@ -94,7 +94,7 @@ PlannerConfig ConfigFrom(const Config& c, uint32_t node_id) {
   p.base = Eigen::Vector3d(base[0], base[1], base[2]);
   p.rssi_sigma_db = c.GetInRange<double>("rssi_sigma_db", 2.9, 0.01, 100.0);
   p.listen_radius_m = c.GetInRange<double>("listen_radius_m", 800.0, 0.0, 1e5);
-  p.listen_margin_sigmas = c.GetInRange<double>("listen_margin_sigmas", 2.0, 0.0, 10.0);
+  p.listen_margin_sigmas = c.GetInRange<double>("listen_margin_sigmas", 1.0, 0.0, 10.0);
   p.measurements_per_step = c.GetInRange<double>("measurements_per_step", 5.0, 0.01, 1000.0);
   try {
     p.airframe = models::Airframe::ByName(c.Get<std::string>("airframe", "tempest"));
