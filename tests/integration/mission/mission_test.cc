@@ -20,9 +20,11 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
+std::string Ip() { return fs::exists("/usr/sbin/ip") ? "/usr/sbin/ip" : "/sbin/ip"; }
+
 bool CanUseNamespaces() {
-  if (geteuid() != 0) return false;
-  Process p({"ip", "netns", "list"});
+  if (geteuid() != 0 || !fs::exists(Ip())) return false;
+  Process p({Ip(), "netns", "list"});
   return p.Wait(10).value_or(1) == 0;
 }
 
@@ -102,7 +104,7 @@ TEST(Mission, TwoAircraftAtTenTimesOverTheEmulatedMeshConvergeRelayAndLoseNothin
                         "aircraft-1-ingest", "aircraft-1-planner", "aircraft-2-linkmon"})
     EXPECT_TRUE(fs::exists(out + "/logs/" + l + ".log")) << l;
   // No namespace of the run is left behind.
-  Process ns({"ip", "netns", "list"});
+  Process ns({Ip(), "netns", "list"});
   ns.Wait(10);
   EXPECT_EQ(ns.Stdout().find("ms" + std::to_string(m.pid())), std::string::npos) << ns.Stdout();
 }
