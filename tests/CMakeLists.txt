@@ -4,4 +4,5 @@ meshsense_library(test_support
   PUBLIC_DEPS Threads::Threads meshsense::service)
 target_compile_definitions(meshsense_test_support PRIVATE MESHSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_subdirectory(integration)
+add_subdirectory(fuzz)
 add_subdirectory(soak)

@@ -118,12 +118,20 @@ std::vector<Config> Config::Sections(const std::string& key) const {
 }
 
 namespace {
+// A mapping key as a path component. Only scalar keys can ever be read; a list or mapping used as
+// a key ("? [a, b]") gets a name that says so, so Finish() reports it as a ConfigError.
+std::string KeyName(const YAML::Node& key) {
+  if (!key.IsMap() && !key.IsSequence()) return key.as<std::string>();
+  return std::string(key.IsMap() ? "<mapping" : "<list") + " as a key at line " +
+         std::to_string(key.Mark().line + 1) + ">";
+}
+
 void FindUnread(const YAML::Node& node, const std::string& path, const std::set<std::string>& read,
                 std::string* first) {
   if (!first->empty()) return;
   if (node.IsMap()) {
     for (const auto& kv : node) {
-      std::string key = kv.first.as<std::string>();
+      std::string key = KeyName(kv.first);
       std::string full = path.empty() ? key : path + "." + key;
       if (!read.count(full)) {
         *first = full;
@@ -149,7 +157,7 @@ void Config::Skip(const std::string& key) const {
                                                                         const std::string& path) {
     shared_->read.insert(path);
     if (node.IsMap()) {
-      for (const auto& kv : node) mark(kv.second, path + "." + kv.first.as<std::string>());
+      for (const auto& kv : node) mark(kv.second, path + "." + KeyName(kv.first));
     } else if (node.IsSequence()) {
       for (std::size_t i = 0; i < node.size(); ++i)
         mark(node[i], path + "[" + std::to_string(i) + "]");

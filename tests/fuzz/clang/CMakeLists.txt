@@ -1,0 +1,72 @@
+# The libFuzzer build: a small CMake project of its own, configured by ../CMakeLists.txt (an
+# ExternalProject of the main build) with clang++. It compiles only the sources each target needs,
+# with -fsanitize=fuzzer,address,undefined, into one binary per target.
+cmake_minimum_required(VERSION 3.25)
+project(meshsense_fuzz LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+
+# MESHSENSE_SOURCE_DIR: the repository; MESHSENSE_GEN_DIR: the main build's fastddsgen output
+# (idl/gen), for the fusion target's msg::RssiSample.
+if(NOT MESHSENSE_SOURCE_DIR OR NOT MESHSENSE_GEN_DIR)
+  message(FATAL_ERROR "configure through tests/fuzz/CMakeLists.txt (MESHSENSE_SOURCE_DIR, MESHSENSE_GEN_DIR)")
+endif()
+set(S ${MESHSENSE_SOURCE_DIR})
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+
+# Fuzzing flags: coverage-guided, address + undefined behaviour checks, every UB report fatal.
+set(FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+               -fno-omit-frame-pointer -g -O1)
+
+# fuzz_target(NAME SOURCES ... LIBS ...): binary NAME in this build's bin/.
+function(fuzz_target name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_include_directories(${name} PRIVATE ${S})
+  target_compile_options(${name} PRIVATE ${FUZZ_FLAGS} -Wall -Wextra)
+  target_link_options(${name} PRIVATE ${FUZZ_FLAGS})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+endfunction()
+
+set(MODELS ${S}/common/models/rssi.cc ${S}/common/models/bearing.cc ${S}/common/models/link.cc
+           ${S}/common/models/unicycle.cc)
+
+fuzz_target(fuzz_receiver_line
+  SOURCES ${S}/tests/fuzz/targets/fuzz_receiver_line.cc ${S}/common/receiver/line.cc ${MODELS}
+  LIBS Eigen3::Eigen)
+fuzz_target(fuzz_mavlink
+  SOURCES ${S}/tests/fuzz/targets/fuzz_mavlink.cc ${S}/common/protocol/mavlink.cc)
+fuzz_target(fuzz_can_frame
+  SOURCES ${S}/tests/fuzz/targets/fuzz_can_frame.cc ${S}/common/protocol/can_frames.cc
+          ${S}/common/protocol/mavlink.cc)
+fuzz_target(fuzz_config
+  SOURCES ${S}/tests/fuzz/targets/fuzz_config.cc ${S}/common/util/config.cc
+  LIBS yaml-cpp)
+fuzz_target(fuzz_scenario
+  SOURCES ${S}/tests/fuzz/targets/fuzz_scenario.cc ${S}/services/sim/scenario.cc
+          ${S}/common/util/config.cc ${S}/common/protocol/geodetic.cc ${MODELS}
+  LIBS yaml-cpp Eigen3::Eigen)
+
+# Incoming DDS sample validation: the real FusionCore (Add -> Classify -> journal -> live filter)
+# with the generated msg types compiled here by clang (only the types, no DDS endpoints).
+set(GEN ${MESHSENSE_GEN_DIR}/meshsense/msg)
+fuzz_target(fuzz_fusion_sample
+  SOURCES ${S}/tests/fuzz/targets/fuzz_fusion_sample.cc
+          ${S}/services/fusion/fusion_core.cc ${S}/services/fusion/seq_set.cc
+          ${S}/common/estimation/estimator.cc ${S}/common/estimation/ukf.cc
+          ${S}/common/estimation/gaussian_sum.cc
+          ${S}/common/io/journal.cc ${S}/common/io/crc32c.cc
+          ${S}/common/service/health.cc ${S}/common/util/log.cc ${MODELS}
+          ${GEN}/types.cxx ${GEN}/measurement.cxx ${GEN}/estimate.cxx ${GEN}/health.cxx
+  LIBS Eigen3::Eigen spdlog::spdlog fastcdr fastrtps)
+target_include_directories(fuzz_fusion_sample PRIVATE ${MESHSENSE_GEN_DIR} ${GEN})
+set_source_files_properties(${GEN}/types.cxx ${GEN}/measurement.cxx ${GEN}/estimate.cxx
+                            ${GEN}/health.cxx PROPERTIES COMPILE_OPTIONS -w)

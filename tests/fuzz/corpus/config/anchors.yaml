@@ -1,0 +1,3 @@
+base: &b {a: 1, b: 2}
+dds: *b
+items: [*b, *b]

@@ -1,0 +1,2 @@
+a: 1
+unknown_key: 2

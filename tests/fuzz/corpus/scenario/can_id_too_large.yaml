@@ -1,0 +1,1 @@
+aircraft: [{id: 40, autopilot: can}]

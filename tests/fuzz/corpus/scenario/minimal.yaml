@@ -1,0 +1,2 @@
+name: m
+emitters: [{x_m: 300, y_m: 200}]

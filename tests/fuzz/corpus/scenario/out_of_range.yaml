@@ -1,0 +1,2 @@
+duration_s: 0
+aircraft: [{id: 0}]
