@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <random>
 #include <set>
 #include <stdexcept>
 
@@ -168,6 +169,17 @@ fdds::DomainParticipantQos MakeParticipantQos(const DdsOptions& o) {
     for (auto& d : qos.transport().user_transports)
       if (auto udp = std::dynamic_pointer_cast<rtps::UDPv4TransportDescriptor>(d))
         udp->maxInitialPeersRange = o.max_initial_peers;
+  }
+  if (!o.shm) {
+    // Without shared memory nothing needs the host part of the GUID prefix, and Fast DDS's
+    // default (host id + process id) collides when processes run in PID namespaces of their own
+    // (every one is PID 1): participants taken for one another lose each other's data. A random
+    // prefix (after eProsima's vendor id) is unique wherever the process runs.
+    auto& prefix = qos.wire_protocol().prefix;
+    prefix.value[0] = 0x01;
+    prefix.value[1] = 0x0f;
+    std::random_device rd;
+    for (size_t i = 2; i < prefix.size; ++i) prefix.value[i] = static_cast<uint8_t>(rd() & 0xff);
   }
   if (!o.discovery_server.empty()) {
     auto& dc = qos.wire_protocol().builtin.discovery_config;

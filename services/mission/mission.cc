@@ -626,8 +626,8 @@ void Mission::InjectFault(std::mt19937_64& rng) {
   if (kind == "kill") {
     auto names = sup_->Names();
     names.erase(std::remove(names.begin(), names.end(), "sim"), names.end());
-    // The first kill takes a planner, so the gateway's plan-ran-out loiter is exercised in every
-    // soak; later ones any service.
+    // The first kill takes a planner and keeps it down for 15 s, so the gateway's plan-ran-out
+    // loiter is exercised in every soak; later ones any service, restarted with backoff.
     if (kills_ == 0) {
       std::vector<std::string> planners;
       for (const auto& n : names)
@@ -636,6 +636,12 @@ void Mission::InjectFault(std::mt19937_64& rng) {
     }
     const std::string victim =
         names[std::uniform_int_distribution<size_t>(0, names.size() - 1)(rng)];
+    if (kills_ == 0) {
+      // Held down past the plan's horizon (10 s of sim time, and some), so its plan runs out.
+      const double hold_wall_s = 15.0 / f_.speed;
+      sup_->HoldRestart(victim, hold_wall_s);
+      entry["held_down_s"] = 15.0;
+    }
     sup_->Kill(victim, SIGKILL);
     ++kills_;
     entry["process"] = victim;

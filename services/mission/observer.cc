@@ -79,7 +79,14 @@ Observer::Observer(dds::Participant& p)
       std::lock_guard<std::mutex> lock(mutex_);
       auto& m = health_[key];
       m.clear();
-      auto& per = by_pid_[key][h.pid()];
+      // One entry per process instance: a restart shows as a new pid, or (in a PID namespace of
+      // its own, where every instance is PID 1) as an uptime that went backwards.
+      auto& inst = instance_[key];
+      if (inst.count == 0 || h.pid() != inst.pid || h.uptime_s() + 0.5 < inst.uptime_s)
+        ++inst.count;
+      inst.pid = h.pid();
+      inst.uptime_s = h.uptime_s();
+      auto& per = by_pid_[key][inst.count];
       for (const auto& c : h.counters()) {
         const std::string name = c.name().c_str();
         m[name] = c.value();

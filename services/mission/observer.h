@@ -89,8 +89,14 @@ class Observer {
   std::map<uint32_t, std::vector<PlanSample>> plans_;
   std::map<std::pair<uint32_t, std::string>, std::map<std::string, uint64_t>> health_;
   std::map<std::pair<uint32_t, std::string>, std::vector<std::pair<int64_t, uint64_t>>> rss_;
+  /// Counters per process instance (see instance_), for totals across restarts.
   std::map<std::pair<uint32_t, std::string>, std::map<uint32_t, std::map<std::string, uint64_t>>>
       by_pid_;
+  struct Instance {
+    uint32_t count = 0, pid = 0;
+    double uptime_s = 0;
+  };
+  std::map<std::pair<uint32_t, std::string>, Instance> instance_;
 
   dds::Reader<msg::SimClock> clock_;
   dds::Reader<msg::VehicleState> truth_reader_;

@@ -139,11 +139,12 @@ json BuildReport(const ReportInput& in) {
   for (const auto& a : sc.aircraft) {
     const std::string v = std::to_string(a.id);
     // Per-vehicle sequence numbers are gap-free from 1: the journal's last seq is what was taken,
-    // across ingest restarts.
-    const uint64_t taken = std::max(Current(in, a.id, "ingest", "last_seq"),
-                                    Current(in, a.id, "ingest", "measurements"));
+    // across ingest restarts. Fusion's highest seq of the vehicle is a floor (the launcher may have
+    // missed the last ServiceHealth of a far or cut-off aircraft).
     auto dv = in.deliveries.find(a.id);
     const DeliverySample d = dv == in.deliveries.end() ? DeliverySample{} : dv->second;
+    const uint64_t taken = std::max({Current(in, a.id, "ingest", "last_seq"),
+                                     Current(in, a.id, "ingest", "measurements"), d.highest_seq});
     const uint64_t live = d.live;
     const uint64_t held = d.held;
     produced += taken;
@@ -295,8 +296,15 @@ json BuildSoakReport(
     failsafe += Total(in, a.id, "gateway", "loiter_commands");
   for (const auto& [key, counters] : in.health)
     for (const auto& [name, v] : counters)
-      if (name.rfind("rejected", 0) == 0 || name.rfind("rx_", 0) == 0)
-        rejected += (name == "rx_ok" || name == "rx_lines") ? 0 : v;
+      if (name == "plans_rejected" || name == "setpoints_rejected") {
+        rejected += v;
+      } else {
+        for (const char* prefix : {"rejected", "rx_", "bad_", "unknown_", "malformed", "too_"})
+          if (name.rfind(prefix, 0) == 0 && name != "rx_ok" && name != "rx_lines") {
+            rejected += v;
+            break;
+          }
+      }
   s["failsafe_engagements"] = failsafe;
   s["rejected_inputs"] = rejected;
   json mem = json::object();

@@ -88,8 +88,9 @@ void Supervisor::Poll() {
         p.pid = -1;
         if (p.wanted && p.spec.restart) {
           if (now - p.started_s > 30.0) p.backoff_s = 0.5;
-          p.restart_at_s = now + p.backoff_s;
-          spdlog::warn("{} exited ({}): restarting in {:.1f} s", p.spec.name, code, p.backoff_s);
+          p.restart_at_s = std::max(now + p.backoff_s, p.hold_until_s);
+          spdlog::warn("{} exited ({}): restarting in {:.1f} s", p.spec.name, code,
+                       p.restart_at_s - now);
           p.backoff_s = std::min(8.0, p.backoff_s * 2);
         } else {
           p.wanted = false;
@@ -153,6 +154,11 @@ int Supervisor::StopAll(double grace_s) {
     p.pid = -1;
   }
   return killed;
+}
+
+void Supervisor::HoldRestart(const std::string& name, double seconds) {
+  for (auto& p : procs_)
+    if (p.spec.name == name) p.hold_until_s = MonotonicS() + seconds;
 }
 
 bool Supervisor::Kill(const std::string& name, int sig) {

@@ -37,6 +37,9 @@ class Supervisor {
   void Stop(const std::string& name, double grace_s = 5.0);
   /// Sends a signal to a running process (fault injection); an unexpected exit is then restarted.
   bool Kill(const std::string& name, int sig);
+  /// The next restart of `name` waits at least until `seconds` from now (an outage, as a crash
+  /// loop held off by systemd's restart rate limit would be).
+  void HoldRestart(const std::string& name, double seconds);
 
   bool Running(const std::string& name) const;
   pid_t Pid(const std::string& name) const;
@@ -57,6 +60,7 @@ class Supervisor {
     double started_s = 0;
     double restart_at_s = 0;
     double backoff_s = 0.5;
+    double hold_until_s = 0;
   };
   void Spawn(Proc& p);
   std::string log_dir_;

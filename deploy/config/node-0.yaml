@@ -1,0 +1,24 @@
+# /etc/meshsense/node-0.yaml: the ground station (meshsense-fusion, meshsense-linkmon@0).
+# Installed by deploy/install when absent; edit the mesh addresses before starting. Every key and
+# its default: docs/topics.md (node_id, clock, log_level, dds), docs/datapath.md (fusion),
+# docs/operations.md. A typo is refused at start-up with the file and key named.
+node_id: 0
+clock: system
+log_level: info
+dds:
+  domain_id: 10
+  shm: false                      # the mesh is the only way between nodes
+  interfaces: [198.18.1.10]       # this node's mesh (bat0) address
+  peers: [198.18.1.10, 198.18.1.11, 198.18.1.12, 198.18.1.13]   # every node's mesh address
+  max_initial_peers: 8
+  # security:                     # DDS Security (docs/security.md, deploy/security/make-pki)
+  #   ca: /etc/meshsense/security/ca.pem
+  #   certificate: /etc/meshsense/security/cert.pem
+  #   private_key: /etc/meshsense/security/key.pem
+  #   governance: /etc/meshsense/security/governance.p7s
+  #   permissions: /etc/meshsense/security/permissions.p7s
+  #   crl: /etc/meshsense/security/crl.pem
+fusion:
+  journal: /var/lib/meshsense/fusion.journal
+linkmon:
+  position: [0, 0, 2]             # the ground antenna in the mission's local frame [m]
