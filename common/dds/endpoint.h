@@ -4,6 +4,7 @@
 /// subscribers. QoS comes from the topic's XML profile (TopicTraits<T>::kName unless another is
 /// named).
 
+#include <algorithm>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -33,6 +34,21 @@ struct EndpointOptions {
   }
 };
 
+/// Fast DDS's default resource limits allow 10 instances per endpoint: a keyed topic with more
+/// keys (ServiceHealth of 14 services, LinkStatus of 20 links) silently loses the rest. Raised to
+/// 256 instances, at least `depth` samples each, unless the profile sets its own limits.
+inline void WidenResourceLimits(eprosima::fastdds::dds::ResourceLimitsQosPolicy& r,
+                                const eprosima::fastdds::dds::HistoryQosPolicy& h) {
+  constexpr int32_t kDefaultInstances = 10, kInstances = 256;
+  if (h.kind != eprosima::fastdds::dds::KEEP_LAST_HISTORY_QOS) return;      // KEEP_ALL: as profiled
+  if (r.max_instances <= 0 || r.max_instances > kDefaultInstances) return;  // set by the profile
+  // KEEP_LAST never holds more than depth per instance; Fast DDS requires
+  // max_samples >= max_instances * max_samples_per_instance.
+  r.max_instances = kInstances;
+  r.max_samples_per_instance = std::max(1, h.depth);
+  r.max_samples = std::max(r.max_samples, r.max_instances * r.max_samples_per_instance);
+}
+
 template <class T>
 class Writer {
  public:
@@ -44,7 +60,12 @@ class Writer {
     if (partition.empty() && TopicTraits<T>::kPerNode)
       partition = NodePartition(p.options().node_id);
     publisher_ = p.publisher(partition);
-    writer_ = publisher_->create_datawriter_with_profile(topic, profile);
+    eprosima::fastdds::dds::DataWriterQos qos;
+    if (publisher_->get_datawriter_qos_from_profile(profile, qos) ==
+        eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      WidenResourceLimits(qos.resource_limits(), qos.history());
+      writer_ = publisher_->create_datawriter(topic, qos);
+    }
     if (!writer_)
       throw std::runtime_error("cannot create a DDS writer for '" + topic_name +
                                "' with profile '" + profile +
@@ -83,7 +104,12 @@ class Reader {
     std::string partition = o.partition;
     if (partition.empty() && TopicTraits<T>::kPerNode) partition = kAllNodesPartition;
     subscriber_ = p.subscriber(partition);
-    reader_ = subscriber_->create_datareader_with_profile(topic, profile);
+    eprosima::fastdds::dds::DataReaderQos qos;
+    if (subscriber_->get_datareader_qos_from_profile(profile, qos) ==
+        eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      WidenResourceLimits(qos.resource_limits(), qos.history());
+      reader_ = subscriber_->create_datareader(topic, qos);
+    }
     if (!reader_)
       throw std::runtime_error("cannot create a DDS reader for '" + topic_name +
                                "' with profile '" + profile +

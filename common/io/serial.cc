@@ -87,6 +87,14 @@ bool SerialPort::Open(const std::string& device, int baud, std::string* error) {
   return true;
 }
 
+size_t SerialPort::FlushInput() {
+  if (fd_ < 0) return 0;
+  int pending = 0;
+  if (ioctl(fd_, FIONREAD, &pending) != 0) pending = 0;
+  tcflush(fd_, TCIFLUSH);
+  return pending > 0 ? static_cast<size_t>(pending) : 0;
+}
+
 void SerialPort::Close() {
   if (fd_ >= 0) ::close(fd_);
   fd_ = -1;

@@ -26,6 +26,9 @@ class SerialPort {
   /// Opens `device` (O_NOCTTY, non-blocking, exclusive) in raw mode at `baud`. False with a reason
   /// in *error when the device is missing or is not a terminal.
   bool Open(const std::string& device, int baud, std::string* error);
+  /// Discards what the device buffered before now (returns how many bytes): after an open, a
+  /// backlog would be stamped with the wrong arrival time and may start mid-line.
+  size_t FlushInput();
   void Close();
   bool is_open() const { return fd_ >= 0; }
   int fd() const { return fd_; }

@@ -118,6 +118,12 @@ class IngestNode final : public Node {
     std::string error;
     if (port_.Open(device_, baud_, &error)) {
       device_opens_->fetch_add(1);
+      // Lines buffered while nobody read would get the wrong arrival time (and pose), and the
+      // first may be the tail of a line a previous reader took half of: start fresh.
+      if (const size_t stale = port_.FlushInput(); stale > 0) {
+        s_.health().Counter("stale_bytes_flushed").fetch_add(stale);
+        spdlog::info("ingest: dropped {} bytes buffered before the device was opened", stale);
+      }
       s_.health().SetState(msg::STATE_OK);
       spdlog::info("ingest: reading {} at {} baud", device_, baud_);
       return true;
