@@ -47,6 +47,10 @@ struct GaOptions {
   /// target estimate), a tie-break that makes a vehicle with nothing in earshot head for the
   /// targets instead of wandering off. Small enough never to trade against real information.
   double approach_weight = 1e-6;
+  /// When > 0, only targets whose position standard deviation exceeds this [m] are approached
+  /// (if any is), so a vehicle is drawn towards what is still unknown rather than back to what is
+  /// already localised (the mission planner's search behaviour).
+  double approach_min_sigma_m = 0.0;
 };
 
 struct GaResult {

@@ -105,6 +105,11 @@ PlannerConfig ConfigFrom(const Config& c, uint32_t node_id) {
   p.ga.population = c.GetInRange<int>("ga.population", p.ga.population, 4, 1000);
   p.ga.max_evaluations = c.GetInRange<int>("ga.max_evaluations", 5000, 10, 10000000);
   p.ga.seed = c.Get<uint64_t>("ga.seed", 1);
+  // Search: a pull towards targets that are still unknown (nats per km of the plan's end from
+  // the nearest), strong enough to leave a target that is already localised, far below what a
+  // useful measurement is worth.
+  p.ga.approach_weight = c.GetInRange<double>("approach_nats_per_km", 0.05, 0.0, 10.0);
+  p.ga.approach_min_sigma_m = c.GetInRange<double>("approach_min_sigma_m", 50.0, 0.0, 1e5);
   p.state_timeout_s = c.GetInRange<double>("state_timeout_s", 30.0, 0.1, 3600.0);
   for (const Config& t : c.Sections("search")) {
     PlannerConfig::SearchPrior sp;
