@@ -50,7 +50,15 @@ struct FusionOptions {
   /// docs/estimation.md), or the single UKF of MODELS.md started at that aircraft with P0.
   enum class LiveFilter { kGaussianSum, kSingle };
   LiveFilter live_filter = LiveFilter::kGaussianSum;
-  estimation::GaussianSumOptions gaussian_sum;
+  /// 200 m grid spacing (61 components over an 800 m disc) instead of the library's 100 m (241):
+  /// the same accuracy in `meshsense-lab filters --runs 50 --seed 1 --gs-spacing 200` (final
+  /// 3.09 m, ANEES 2.00, against 3.03 m, 1.94) at a quarter of the cost while the ring ambiguity
+  /// lasts, which is what the ground station's throughput needs.
+  estimation::GaussianSumOptions gaussian_sum = [] {
+    estimation::GaussianSumOptions g;
+    g.spacing_m = 200.0;
+    return g;
+  }();
   double prior_kappa_dbm = 11.5;
   double prior_alpha = 3.5;
   /// A live sample this much older than the filter's newest goes to the batch only.

@@ -84,7 +84,7 @@ NodeOptions ReadOptions(Service& s) {
                       ? FusionOptions::LiveFilter::kSingle
                       : FusionOptions::LiveFilter::kGaussianSum;
   o.gaussian_sum.listen_radius_m = c.GetInRange<double>("listen_radius_m", 800.0, 10.0, 100e3);
-  o.gaussian_sum.spacing_m = c.GetInRange<double>("gs_spacing_m", 100.0, 1.0, 100e3);
+  o.gaussian_sum.spacing_m = c.GetInRange<double>("gs_spacing_m", 200.0, 1.0, 100e3);
   o.gaussian_sum.max_components = c.GetInRange<int>("gs_max_components", 256, 1, 4096);
   o.live_reorder_s = c.GetInRange<double>("live_reorder_s", 2.0, 0.0, 3600.0);
   o.link_alive_s = c.GetInRange<double>("link_alive_s", 2.0, 0.01, 600.0);
