@@ -38,9 +38,7 @@ RatioStats SummariseRatios(const std::vector<double>& r) {
   return s;
 }
 
-namespace {
-
-VehicleState Aircraft(int n, double x, double y, double psi) {
+VehicleState ExperimentAircraft(int n, double x, double y, double psi) {
   VehicleState v;
   v.x_m = x;
   v.y_m = y;
@@ -51,6 +49,8 @@ VehicleState Aircraft(int n, double x, double y, double psi) {
   v.omega_max_rps = (skywalker ? 23.2 : 18.0) * models::kDegToRad;
   return v;
 }
+
+namespace {
 
 TargetPrior ThesisEmitter(const Vec4& mean) {
   TargetPrior t;
@@ -75,7 +75,8 @@ Scenario UtilityCheckScenario(uint64_t seed, int steps, double dt_s) {
   }
   for (int n = 0; n < 3; ++n) {
     const double r = rng.Uniform(420, 600), a = rng.Uniform(-M_PI, M_PI);
-    s.vehicles.push_back(Aircraft(n, r * std::cos(a), r * std::sin(a), rng.Uniform(-M_PI, M_PI)));
+    s.vehicles.push_back(
+        ExperimentAircraft(n, r * std::cos(a), r * std::sin(a), rng.Uniform(-M_PI, M_PI)));
   }
   return s;
 }
@@ -97,8 +98,8 @@ Scenario HierarchyScenario(uint64_t seed, Comm comm, int steps) {
     s.targets.push_back(t);
   }
   for (int n = 0; n < 3; ++n)
-    s.vehicles.push_back(
-        Aircraft(n, rng.Uniform(-700, 700), rng.Uniform(-700, 700), rng.Uniform(-M_PI, M_PI)));
+    s.vehicles.push_back(ExperimentAircraft(n, rng.Uniform(-700, 700), rng.Uniform(-700, 700),
+                                            rng.Uniform(-M_PI, M_PI)));
   return s;
 }
 
@@ -111,8 +112,8 @@ Scenario RelayChainScenario(uint64_t seed, int steps) {
   s.targets.push_back(ThesisEmitter(
       Vec4(1750 + 30 * rng.Normal(), 30 * rng.Normal(), models::kKappaTruth, models::kAlphaTruth)));
   for (int n = 0; n < 4; ++n)
-    s.vehicles.push_back(Aircraft(n, 350 + 400 * n + rng.Uniform(-100, 100), rng.Uniform(-150, 150),
-                                  rng.Uniform(-M_PI, M_PI)));
+    s.vehicles.push_back(ExperimentAircraft(n, 350 + 400 * n + rng.Uniform(-100, 100),
+                                            rng.Uniform(-150, 150), rng.Uniform(-M_PI, M_PI)));
   return s;
 }
 
@@ -125,7 +126,8 @@ Scenario OptimizerScenario(uint64_t seed, std::vector<double>* fixed) {
   s.measurements_per_step = 5;
   for (int n = 0; n < 2; ++n) {
     const double r = rng.Uniform(200, 700), a = rng.Uniform(-M_PI, M_PI);
-    s.vehicles.push_back(Aircraft(n, r * std::cos(a), r * std::sin(a), rng.Uniform(-M_PI, M_PI)));
+    s.vehicles.push_back(
+        ExperimentAircraft(n, r * std::cos(a), r * std::sin(a), rng.Uniform(-M_PI, M_PI)));
   }
   for (int j = 0; j < 3; ++j)
     s.targets.push_back(ThesisEmitter(Vec4(rng.Uniform(-900, 900), rng.Uniform(-900, 900),

@@ -25,6 +25,10 @@ struct RatioStats {
 };
 RatioStats SummariseRatios(const std::vector<double>& ratios);
 
+/// Aircraft n of the thesis's experiments at (x, y) heading psi: even n a Tempest (100 m AGL,
+/// 18 m/s, 18 deg/s), odd n a Skywalker X8 (120 m, 14 m/s, 23.2 deg/s).
+VehicleState ExperimentAircraft(int n, double x, double y, double psi);
+
 /// Ch. 3.3.1 (Fig. 3.3): 3 aircraft starting 420-600 m from the base (the dropout region of the
 /// link fit, beta 0.05-0.5) with random headings, 3 RSSI emitters within 300 m of the base with
 /// the thesis's P0 (mean 50 m off the truth), direct communication, `steps` steps of `dt_s`.

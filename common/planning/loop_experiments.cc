@@ -7,23 +7,12 @@
 #include "common/estimation/random.h"
 #include "common/estimation/simulate.h"
 #include "common/models/rssi.h"
+#include "common/planning/experiments.h"
 #include "common/planning/rng.h"
 
 namespace meshsense::planning {
 
 namespace {
-
-VehicleState Airframe(int n, double x, double y, double psi) {
-  VehicleState v;
-  v.x_m = x;
-  v.y_m = y;
-  v.psi_rad = psi;
-  const bool skywalker = n % 2 == 1;
-  v.z_m = skywalker ? 120 : 100;
-  v.v0_mps = skywalker ? 14.0 : 18.0;
-  v.omega_max_rps = (skywalker ? 23.2 : 18.0) * models::kDegToRad;
-  return v;
-}
 
 // Irregular waypoints around `center` (the estimation simulator's pattern, as a turn-rate law).
 std::function<double(double, const models::Pose2&)> WaypointLaw(const Eigen::Vector2d& center,
@@ -76,7 +65,8 @@ ClosedLoopConfig PlanningGainConfig(uint64_t seed, bool planned) {
   const double sx = rng.Uniform() < 0.5 ? -100 : 100, sy = rng.Uniform() < 0.5 ? -100 : 100;
   c.initial_means = {Vec4(e[0] + sx, e[1] + sy, e[2], e[3])};
   const double a = rng.Uniform(-M_PI, M_PI);
-  s.vehicles = {Airframe(0, e[0] + 300 * std::cos(a), e[1] + 300 * std::sin(a), a + M_PI / 2)};
+  s.vehicles = {
+      ExperimentAircraft(0, e[0] + 300 * std::cos(a), e[1] + 300 * std::sin(a), a + M_PI / 2)};
   if (!planned)
     c.scripted = {WaypointLaw(e.head<2>(), s.vehicles[0].omega_max_rps, Rng::Derive(seed, 63))};
   return c;
@@ -127,7 +117,8 @@ ClosedLoopConfig CommAwareConfig(const std::string& name, uint64_t seed, bool co
   }
   for (int n = 0; n < vehicles; ++n) {
     const double r = rng.Uniform(50, 200), a = rng.Uniform(-M_PI, M_PI);
-    s.vehicles.push_back(Airframe(n, r * std::cos(a), r * std::sin(a), rng.Uniform(-M_PI, M_PI)));
+    s.vehicles.push_back(
+        ExperimentAircraft(n, r * std::cos(a), r * std::sin(a), rng.Uniform(-M_PI, M_PI)));
   }
   return c;
 }

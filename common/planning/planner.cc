@@ -155,19 +155,8 @@ GaResult OptimiseSlot(const Scenario& s, UtilityEvaluator* ev, int slot, const G
   for (auto& x : ThesisSeeds(s.steps, bound, prev, shift)) seeds.push_back(std::move(x));
   // Tie-break towards the targets when nothing is in earshot (see GaOptions::approach_weight).
   std::vector<Eigen::Vector2d> goals;
-  if (s.listen_radius_m > 0 && ga.approach_weight > 0) {
-    for (const TargetPrior& tg : s.targets) {
-      const double sigma = std::sqrt(std::max(0.0, 0.5 * (tg.cov(0, 0) + tg.cov(1, 1))));
-      if (ga.approach_min_sigma_m > 0 && sigma <= ga.approach_min_sigma_m) continue;
-      const Vec4 m = PredictMean(s, tg, s.steps);
-      goals.emplace_back(m[0], m[1]);
-    }
-    if (goals.empty())  // everything is localised: back to the nearest of them
-      for (const TargetPrior& tg : s.targets) {
-        const Vec4 m = PredictMean(s, tg, s.steps);
-        goals.emplace_back(m[0], m[1]);
-      }
-  }
+  if (s.listen_radius_m > 0 && ga.approach_weight > 0)
+    goals = ApproachGoals(s, ga.approach_min_sigma_m, s.steps);
   const Objective f = [&](const double* u) {
     const double j = ev->EvaluateCandidate(slot, u);
     if (goals.empty()) return j;
@@ -223,6 +212,20 @@ GaResult OptimiseSlot(const Scenario& s, UtilityEvaluator* ev, int slot, const G
   }
   g.seconds = elapsed();
   return g;
+}
+
+std::vector<Eigen::Vector2d> ApproachGoals(const Scenario& s, double min_sigma_m, int t) {
+  std::vector<Eigen::Vector2d> goals;
+  for (const bool unknown_only : {min_sigma_m > 0, false}) {
+    for (const TargetPrior& tg : s.targets) {
+      const double sigma = std::sqrt(std::max(0.0, 0.5 * (tg.cov(0, 0) + tg.cov(1, 1))));
+      if (unknown_only && sigma <= min_sigma_m) continue;
+      const Vec4 m = PredictMean(s, tg, t);
+      goals.emplace_back(m[0], m[1]);
+    }
+    if (!goals.empty()) break;  // else everything is localised: all of them
+  }
+  return goals;
 }
 
 PlanResult PlanHierarchical(const Scenario& s, const std::vector<int>& order, const GaOptions& ga,

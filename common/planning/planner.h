@@ -37,6 +37,11 @@ GaResult OptimiseSlot(const Scenario& s, UtilityEvaluator* ev, int slot, const G
                       const std::vector<double>* first = nullptr,
                       const std::vector<double>* prev = nullptr, int shift = 0);
 
+/// Where a vehicle with nothing in earshot should head: the predicted means (at step t) of the
+/// targets whose position standard deviation exceeds min_sigma_m, or of every target when none
+/// does (or min_sigma_m <= 0).
+std::vector<Eigen::Vector2d> ApproachGoals(const Scenario& s, double min_sigma_m, int t);
+
 /// Hierarchical planning: order[0] maximises J of itself alone, order[n] maximises J of
 /// order[0..n] with the plans of order[0..n-1] fixed (routes may relay through any of them), one
 /// pass. `previous` (indexed like s.vehicles, may be null) seeds each GA with the previous plan

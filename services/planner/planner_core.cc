@@ -303,22 +303,15 @@ bool PlannerCore::BuildScenario(uint32_t k, planning::Scenario* s, planning::Pla
 std::vector<double> PlannerCore::PursuitRates(const planning::Scenario& s, int me) const {
   const planning::VehicleState& v = s.vehicles[me];
   models::Pose2 pose{v.x_m, v.y_m, v.psi_rad};
-  // The nearest target still unknown (position sigma above ga.approach_min_sigma_m), else the
-  // nearest of all, by its mean from where the aircraft starts.
-  double gx = pose.x_m, gy = pose.y_m;
-  for (const bool unknown_only : {true, false}) {
-    double best = std::numeric_limits<double>::infinity();
-    for (const auto& t : s.targets) {
-      const double sigma = std::sqrt(std::max(0.0, 0.5 * (t.cov(0, 0) + t.cov(1, 1))));
-      if (unknown_only && sigma <= c_.ga.approach_min_sigma_m) continue;
-      const double d = std::hypot(t.mean[0] - pose.x_m, t.mean[1] - pose.y_m);
-      if (d < best) {
-        best = d;
-        gx = t.mean[0];
-        gy = t.mean[1];
-      }
+  // The nearest target still unknown (planning::ApproachGoals), from where the aircraft starts.
+  double gx = pose.x_m, gy = pose.y_m, best = std::numeric_limits<double>::infinity();
+  for (const auto& g : planning::ApproachGoals(s, c_.ga.approach_min_sigma_m, 0)) {
+    const double d = std::hypot(g.x() - pose.x_m, g.y() - pose.y_m);
+    if (d < best) {
+      best = d;
+      gx = g.x();
+      gy = g.y();
     }
-    if (std::isfinite(best)) break;
   }
   std::vector<double> u(static_cast<size_t>(s.steps));
   for (int t = 0; t < s.steps; ++t) {
