@@ -2,7 +2,7 @@
 # information), the GA, the hierarchical / centralised planners and the receding-horizon loop.
 # Pure C++ and Eigen: no DDS, no I/O.
 meshsense_library(planning
-  SOURCES scenario.cc utility.cc full_mi.cc ga.cc planner.cc experiments.cc
+  SOURCES scenario.cc utility.cc full_mi.cc ga.cc planner.cc roles.cc experiments.cc
   PUBLIC_DEPS meshsense::models Eigen3::Eigen)
 
 # The eval-utility document (CONTRACTS.md), kept out of the core so it needs no JSON library.
@@ -17,6 +17,7 @@ meshsense_library(planning_sim
 
 meshsense_test(planning_test
   SOURCES test/utility_test.cc test/full_mi_test.cc test/ga_test.cc test/planner_test.cc
+          test/roles_test.cc
   DEPS meshsense::planning
   LABELS unit)
 

@@ -135,6 +135,7 @@ ClosedLoopResult RunClosedLoop(const ClosedLoopConfig& c) {
   if (c.shadow_sigma_db > 0)
     for (double& x : shadow) x = c.shadow_sigma_db * rng.Normal();
   Plan plan(nv, std::vector<double>(c.planning.steps, 0.0)), previous;
+  Formation formation;  // the last epoch's (c.roles)
   int plan_start = 0;
   const Vec4 q_step = tuning.q.diagonal() * (dt / tuning.step_s);
   for (int k = 0; k < total_steps; ++k) {
@@ -155,8 +156,18 @@ ClosedLoopResult RunClosedLoop(const ClosedLoopConfig& c) {
         tp.cov = 0.5 * (p + p.transpose());
         sc.targets.push_back(tp);
       }
+      PlannerOptions po = c.planner;
+      if (c.roles && !sc.targets.empty()) {
+        std::vector<Vec3> at;
+        for (const auto& v : sc.vehicles) at.emplace_back(v.x_m, v.y_m, v.z_m);
+        formation = AssignRoles(sc.base, sc.link, at, sc.targets, c.role_options,
+                                formation.Empty() ? nullptr : &formation);
+        for (const auto& slot : formation.vehicle) {
+          sc.goals.push_back(slot.goal);
+          sc.goal_pull.push_back(c.role_options.PullFor(slot.role));
+        }
+      }
       if (Validate(sc).empty()) {
-        PlannerOptions po = c.planner;
         po.ga.seed = Rng::Derive(c.seed, 7, static_cast<uint64_t>(k));
         PlanResult r = PlanEpoch(sc, po, previous.empty() ? nullptr : &previous, execute);
         plan = r.plan;

@@ -17,6 +17,7 @@
 #include "common/estimation/estimator.h"
 #include "common/estimation/unscented.h"
 #include "common/planning/planner.h"
+#include "common/planning/roles.h"
 #include "common/planning/scenario.h"
 
 namespace meshsense::planning {
@@ -55,6 +56,11 @@ struct ClosedLoopConfig {
   /// Vehicles flying a scripted turn-rate law instead of the planner (the unplanned flights):
   /// scripted[n](t, pose) -> turn rate, or empty for a planned vehicle. Empty vector: all planned.
   std::vector<std::function<double(double, const models::Pose2&)>> scripted;
+  /// Beyond the horizon (planning/roles.h, the live planner's rule): every epoch the team's
+  /// formation of sensors and relays is assigned and each vehicle's plan end is pulled towards its
+  /// slot (RoleOptions::PullFor). Off: the optimiser's own approach pull (planner.ga).
+  bool roles = false;
+  RoleOptions role_options;
   uint64_t seed = 1;
   /// Called after every planning epoch with the time, the epoch's problem and its plan.
   std::function<void(double, const Scenario&, const PlanResult&)> on_epoch;

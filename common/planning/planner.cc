@@ -155,15 +155,21 @@ GaResult OptimiseSlot(const Scenario& s, UtilityEvaluator* ev, int slot, const G
   for (auto& x : ThesisSeeds(s.steps, bound, prev, shift)) seeds.push_back(std::move(x));
   // Tie-break towards the targets when nothing is in earshot (see GaOptions::approach_weight).
   std::vector<Eigen::Vector2d> goals;
-  if (s.listen_radius_m > 0 && ga.approach_weight > 0)
+  double pull = ga.approach_weight;
+  if (n < static_cast<int>(s.goals.size())) {
+    goals = {s.goals[n]};  // this vehicle's role (planning/roles.h)
+    if (n < static_cast<int>(s.goal_pull.size())) pull = s.goal_pull[n];
+  } else if (s.listen_radius_m > 0 && ga.approach_weight > 0) {
     goals = ApproachGoals(s, ga.approach_min_sigma_m, s.steps);
+  }
+  if (pull <= 0) goals.clear();
   const Objective f = [&](const double* u) {
     const double j = ev->EvaluateCandidate(slot, u);
     if (goals.empty()) return j;
     const Vec3& end = ev->candidate_position(s.steps - 1);
     double d = std::numeric_limits<double>::infinity();
     for (const auto& g : goals) d = std::min(d, std::hypot(end[0] - g[0], end[1] - g[1]));
-    return j - ga.approach_weight * d * 1e-3;
+    return j - pull * d * 1e-3;
   };
   // Budgets: evaluations (primitives, GA, polish shares of max_evaluations) and, if set, time
   // (the same shares of max_seconds; with only a time budget the primitives try at most 500).

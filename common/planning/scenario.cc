@@ -86,6 +86,12 @@ std::string Validate(const Scenario& s) {
       (!Finite(s.link.center_m) || !Finite(s.link.width_m) || s.link.width_m <= 0 ||
        !Finite(s.link.offset)))
     return "link model parameters must be finite with a positive width";
+  if (!s.goals.empty() && s.goals.size() != s.vehicles.size()) return "one goal per vehicle";
+  for (const auto& g : s.goals)
+    if (!AllFinite(g)) return "a goal is not finite";
+  if (!s.goal_pull.empty() && s.goal_pull.size() != s.goals.size()) return "one pull per goal";
+  for (double w : s.goal_pull)
+    if (!Finite(w) || w < 0) return "a goal's pull must be finite and non-negative";
   for (size_t i = 0; i < s.vehicles.size(); ++i) {
     const auto& v = s.vehicles[i];
     if (!Finite(v.x_m) || !Finite(v.y_m) || !Finite(v.z_m) || !Finite(v.psi_rad) ||

@@ -76,6 +76,12 @@ struct Scenario {
   double listen_radius_m = 0.0;
   std::vector<VehicleState> vehicles;  ///< priority order
   std::vector<TargetPrior> targets;
+  /// Where each vehicle should head beyond the horizon (planning/roles.h), indexed like
+  /// `vehicles`; the optimiser's pull (GaOptions::approach_weight) draws a vehicle's plan end
+  /// towards its goal. Empty: towards the nearest target still unknown (ApproachGoals).
+  std::vector<Eigen::Vector2d> goals;
+  /// The pull towards each goal [nats per km]; empty: GaOptions::approach_weight for all.
+  std::vector<double> goal_pull;
 };
 
 /// Empty when the scenario can be planned, else one line saying what is wrong (non-finite

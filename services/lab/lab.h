@@ -29,5 +29,6 @@ void Progress(const std::string& name, const std::string& message);
 // One registration function per area (lab_estimation.cc, lab_planning.cc).
 void RegisterEstimationCommands(CLI::App& app);
 void RegisterPlanningCommands(CLI::App& app);
+void RegisterMissionLoopCommands(CLI::App& app);  // lab_mission.cc
 
 }  // namespace meshsense::lab

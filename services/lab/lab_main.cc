@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   RegisterEstimationCommands(app);
   RegisterPlanningCommands(app);
+  RegisterMissionLoopCommands(app);
   CLI11_PARSE(app, argc, argv);
   for (auto& c : Commands()) {
     if (!c->command->parsed()) continue;

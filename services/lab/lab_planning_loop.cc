@@ -32,6 +32,7 @@ struct LoopFlags {
   double shadow_distance_m = -1;
   bool trace = false;          // planning-gain: per-run error and range series in the JSON
   std::string filter = "ukf";  // the base's filter: ukf (the thesis's) or gs-ukf
+  bool roles = false;          // comm-aware: plan beyond the horizon with the team's formation
 };
 
 double Mean(const std::vector<double>& v) {
@@ -179,6 +180,7 @@ nlohmann::json RunCommAware(const CommonFlags& flags, const LoopFlags& f) {
   auto res = Parallel(2 * flags.runs, f.threads, "comm-aware", [&](int i) {
     ClosedLoopConfig c = CommAwareConfig(f.scenario, Rng::Derive(flags.seed, i / 2), i % 2 == 0);
     Configure(&c, f);
+    c.roles = f.roles && i % 2 == 0;  // the formation is a comm-aware rule
     return RunClosedLoop(c);
   });
   std::vector<ClosedLoopResult> aware, sensing;
@@ -198,6 +200,7 @@ nlohmann::json RunCommAware(const CommonFlags& flags, const LoopFlags& f) {
   out["order"] = f.order;
   out["budget_per_vehicle"] = f.budget;
   out["filter"] = f.filter;
+  out["roles"] = f.roles;
   if (chain) out["relay_chain_hops"] = out["comm_aware"]["max_route_hops"];
   return out;
 }
@@ -234,6 +237,9 @@ void RegisterPlanningLoopCommands(CLI::App& app) {
                            5, [](const CommonFlags& f) { return RunCommAware(f, cf); });
   c->add_option("--scenario", cf.scenario,
                 "two-uav-far, two-uav-three-targets, three-uav-two-targets, four-uav-chain");
+  c->add_flag("--roles", cf.roles,
+              "comm-aware side plans beyond the horizon with the team's formation of sensors and "
+              "relays (the live planner's rule, docs/planner.md)");
   LoopOptions(c, &cf);
 }
 

@@ -136,6 +136,7 @@ json BuildReport(const ReportInput& in) {
 
   uint64_t produced = 0;
   r["vehicles"] = json::array();
+  std::vector<std::string> warnings;
   for (const auto& a : sc.aircraft) {
     const std::string v = std::to_string(a.id);
     // Per-vehicle sequence numbers are gap-free from 1: the journal's last seq is what was taken,
@@ -193,8 +194,33 @@ json BuildReport(const ReportInput& in) {
       jv["planning_ms_p99"] =
           t[std::min(t.size() - 1, static_cast<size_t>(0.99 * static_cast<double>(t.size())))];
     }
+    // The epoch protocol (docs/planner.md): how often this aircraft planned with the true plans
+    // of every aircraft before it, its formation role, and epochs it planned late or missed.
+    const uint64_t followers = Total(in, a.id, "planner", "follower_epochs");
+    const uint64_t true_plans = Total(in, a.id, "planner", "true_plan_epochs");
+    const uint64_t missed = Total(in, a.id, "planner", "missed_epochs");
+    const uint64_t over = Total(in, a.id, "planner", "over_budget_epochs");
+    jv["planner"] = {
+        {"epochs", Total(in, a.id, "planner", "epochs")},
+        {"follower_epochs", followers},
+        {"true_plan_epochs", true_plans},
+        {"true_plan_share",
+         followers ? static_cast<double>(true_plans) / static_cast<double>(followers) : 1.0},
+        {"relay_epochs", Total(in, a.id, "planner", "relay_epochs")},
+        {"sensor_epochs", Total(in, a.id, "planner", "sensor_epochs")},
+        {"deadline_epochs", Total(in, a.id, "planner", "deadline_epochs")},
+        {"missed_epochs", missed},
+        {"over_budget_epochs", over}};
+    if (missed > 0)
+      warnings.push_back("planner " + std::to_string(a.id) + " missed " + std::to_string(missed) +
+                         " epoch(s): it could not plan before the epoch began (machine too busy "
+                         "for the speed?)");
+    if (over > 0)
+      warnings.push_back("planner " + std::to_string(a.id) + " ran over its wall-clock budget in " +
+                         std::to_string(over) + " epoch(s)");
     r["vehicles"].push_back(jv);
   }
+  r["warnings"] = warnings;
   const uint64_t fused = Current(in, 0, "fusion", "held");
   r["measurements"] = {{"produced", produced},
                        {"fused", fused},

@@ -1,6 +1,6 @@
 meshsense_library(planner_core
   SOURCES planner_core.cc
-  PUBLIC_DEPS meshsense::planning meshsense::models)
+  PUBLIC_DEPS meshsense::planning meshsense::models meshsense::util)
 
 meshsense_executable(meshsense-planner
   SOURCES planner_main.cc planner_node.cc

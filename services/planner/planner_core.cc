@@ -76,6 +76,22 @@ std::vector<double> ShiftedRates(const PlanRecord& plan, int64_t t_ns, int steps
   return out;
 }
 
+std::vector<PlannerConfig::SearchPrior> SearchPriorsFrom(const Config& c) {
+  std::vector<PlannerConfig::SearchPrior> out;
+  for (const Config& t : c.Sections("search")) {
+    PlannerConfig::SearchPrior sp;
+    sp.emitter_id = t.Require<uint32_t>("emitter_id");
+    const double sigma = t.GetInRange<double>("sigma_m", 300.0, 1.0, 1e5);
+    sp.prior.sensor = planning::Sensor::kRssi;
+    sp.prior.mean = planning::Vec4(t.Require<double>("x_m"), t.Require<double>("y_m"),
+                                   t.GetInRange<double>("kappa", 11.5, -200.0, 200.0),
+                                   t.GetInRange<double>("alpha", 3.5, 0.5, 10.0));
+    sp.prior.cov = planning::Vec4(sigma * sigma, sigma * sigma, 1e-7, 2e-4).asDiagonal();
+    out.push_back(sp);
+  }
+  return out;
+}
+
 PlannerCore::PlannerCore(PlannerConfig config) : c_(std::move(config)), link_(c_.link_prior) {}
 
 void PlannerCore::OnVehicleState(uint32_t id, const Observed& s) {
@@ -122,26 +138,11 @@ std::vector<uint32_t> PlannerCore::Order(uint32_t k) const {
         order.push_back(v);
     return order;
   }
-  // Auto: nearest to the base first, from what every aircraft holds alike: each vehicle's start
-  // in its epoch k-1 plan, else its latest state. Ties by id.
+  // Auto: nearest to the base first, from what every aircraft holds alike (CommonPosition).
   std::vector<std::pair<double, uint32_t>> d;
   for (uint32_t v : known) {
     double x = 0, y = 0;
-    auto p = plans_.find(v);
-    auto s = states_.find(v);
-    if (p != plans_.end() && p->second.epoch + 1 == k) {
-      x = p->second.start.x_m;
-      y = p->second.start.y_m;
-    } else if (p != plans_.end()) {
-      const auto pose = PoseAt(p->second, EpochStartNs(k > 0 ? k - 1 : 0));
-      x = pose.x_m;
-      y = pose.y_m;
-    } else if (s != states_.end()) {
-      x = s->second.pose.x_m;
-      y = s->second.pose.y_m;
-    } else {
-      continue;
-    }
+    if (!CommonPosition(v, k, &x, &y)) continue;
     // Quantise to 1 m so that tiny differences in what two aircraft hold cannot reorder them.
     d.emplace_back(std::round(std::hypot(x - c_.base.x(), y - c_.base.y())), v);
   }
@@ -149,6 +150,68 @@ std::vector<uint32_t> PlannerCore::Order(uint32_t k) const {
   std::vector<uint32_t> order;
   for (const auto& [dist, v] : d) order.push_back(v);
   return order;
+}
+
+bool PlannerCore::CommonPosition(uint32_t v, uint32_t k, double* x, double* y) const {
+  auto p = plans_.find(v);
+  auto s = states_.find(v);
+  if (p != plans_.end() && p->second.epoch + 1 == k) {
+    *x = p->second.start.x_m;
+    *y = p->second.start.y_m;
+  } else if (p != plans_.end()) {
+    const auto pose = PoseAt(p->second, EpochStartNs(k > 0 ? k - 1 : 0));
+    *x = pose.x_m;
+    *y = pose.y_m;
+  } else if (s != states_.end()) {
+    *x = s->second.pose.x_m;
+    *y = s->second.pose.y_m;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+std::map<uint32_t, planning::RoleSlot> PlannerCore::Roles(
+    uint32_t k, const std::vector<planning::TargetPrior>& targets,
+    planning::Formation* formation) const {
+  std::map<uint32_t, planning::RoleSlot> out;
+  std::vector<uint32_t> team = Order(k);
+  std::sort(team.begin(), team.end());  // the same indexing on every aircraft
+  std::vector<planning::Vec3> positions;
+  std::vector<uint32_t> ids;
+  for (uint32_t v : team) {
+    double x = 0, y = 0;
+    if (!CommonPosition(v, k, &x, &y)) continue;
+    positions.emplace_back(x, y, c_.altitude_m);
+    ids.push_back(v);
+  }
+  *formation = planning::AssignRoles(c_.base, link_, positions, targets, c_.role_options,
+                                     formation_.Empty() ? nullptr : &formation_);
+  for (size_t i = 0; i < ids.size() && i < formation->vehicle.size(); ++i)
+    out[ids[i]] = formation->vehicle[i];
+  return out;
+}
+
+bool PlannerCore::AdoptFormation(uint32_t k, const std::vector<uint32_t>& order, int p,
+                                 std::map<uint32_t, planning::RoleSlot>* roles,
+                                 planning::Formation* formation) const {
+  const PlanRecord* best = nullptr;
+  for (int i = 0; i < p && i < static_cast<int>(order.size()); ++i) {
+    auto it = plans_.find(order[i]);
+    if (it == plans_.end() || it->second.formation.empty() || it->second.epoch + 2 < k) continue;
+    if (!best || it->second.epoch > best->epoch) best = &it->second;
+  }
+  if (!best) return false;
+  roles->clear();
+  for (const auto& e : best->formation) (*roles)[e.vehicle_id] = e.slot;
+  *formation = planning::Formation{};
+  for (size_t i = 0; i + 1 < best->shares.size(); i += 2) {
+    formation->sensors.push_back(best->shares[i]);
+    formation->relays.push_back(best->shares[i + 1]);
+  }
+  // Indexed like Roles() (sorted vehicle ids), for the hysteresis of a later epoch.
+  for (const auto& [id, slot] : *roles) formation->vehicle.push_back(slot);
+  return true;
 }
 
 int PlannerCore::Position(const std::vector<uint32_t>& order) const {
@@ -214,7 +277,8 @@ bool PlannerCore::StartOf(uint32_t v, uint32_t k, models::Pose2* pose, double* s
 }
 
 bool PlannerCore::BuildScenario(uint32_t k, planning::Scenario* s, planning::Plan* start,
-                                int* missing, std::string* error) const {
+                                int* missing, std::string* error, std::vector<uint32_t>* ids,
+                                int* me_index) const {
   const auto order = Order(k);
   const int p = Position(order);
   *missing = 0;
@@ -232,8 +296,16 @@ bool PlannerCore::BuildScenario(uint32_t k, planning::Scenario* s, planning::Pla
   s->measurements_per_step = c_.measurements_per_step;
   s->vehicles.clear();
   s->targets.clear();
+  s->goals.clear();
+  s->goal_pull.clear();
   start->clear();
-  for (int i = 0; i <= p; ++i) {
+  if (ids) ids->clear();
+  // The aircraft before this one, this one, and (with roles) the ones after it as anticipated:
+  // their last plans, then the pursuit of their slots (Tick), so that a relay values what the
+  // aircraft it relays for will deliver through it.
+  const int last = c_.roles ? static_cast<int>(order.size()) - 1 : p;
+  for (int i = 0; i <= last; ++i) {
+    if (i > p && static_cast<int>(s->vehicles.size()) >= planning::kMaxVehicles) break;
     planning::VehicleState vs;
     models::Pose2 pose;
     std::vector<double> rates;
@@ -244,15 +316,17 @@ bool PlannerCore::BuildScenario(uint32_t k, planning::Scenario* s, planning::Pla
         *error = "no VehicleState of this vehicle yet";
         return false;
       }
-      ++*missing;
+      if (i < p) ++*missing;
       continue;
     }
-    if (extrapolated) ++*missing;
+    if (extrapolated && i < p) ++*missing;
+    if (i == p && me_index) *me_index = static_cast<int>(s->vehicles.size());
     vs.x_m = pose.x_m;
     vs.y_m = pose.y_m;
     vs.psi_rad = pose.psi_rad;
     s->vehicles.push_back(vs);
     start->push_back(rates);
+    if (ids) ids->push_back(order[i]);
   }
   std::set<uint32_t> planned;  // emitters with a usable estimate
   for (const auto& [id, by_kind] : estimates_) {
@@ -300,27 +374,60 @@ bool PlannerCore::BuildScenario(uint32_t k, planning::Scenario* s, planning::Pla
   return true;
 }
 
+namespace {
+
+// Pure pursuit of `goal` from `pose` for steps [from, rates->size()) of `rates`.
+void PursueFrom(models::Pose2 pose, double v0, double omega_max, const Eigen::Vector2d& goal,
+                double dt_s, size_t from, std::vector<double>* rates) {
+  for (size_t t = from; t < rates->size(); ++t) {
+    const double want = std::atan2(goal.y() - pose.y_m, goal.x() - pose.x_m);
+    const double err = models::WrapAngle(want - pose.psi_rad);
+    (*rates)[t] = std::clamp(err / dt_s, -omega_max, omega_max);
+    pose = models::UnicycleStep(pose, (*rates)[t], v0, dt_s);
+  }
+}
+
+}  // namespace
+
 std::vector<double> PlannerCore::PursuitRates(const planning::Scenario& s, int me) const {
   const planning::VehicleState& v = s.vehicles[me];
-  models::Pose2 pose{v.x_m, v.y_m, v.psi_rad};
-  // The nearest target still unknown (planning::ApproachGoals), from where the aircraft starts.
-  double gx = pose.x_m, gy = pose.y_m, best = std::numeric_limits<double>::infinity();
-  for (const auto& g : planning::ApproachGoals(s, c_.ga.approach_min_sigma_m, 0)) {
+  const models::Pose2 pose{v.x_m, v.y_m, v.psi_rad};
+  // This vehicle's formation slot, else the nearest target still unknown (planning::ApproachGoals),
+  // from where the aircraft starts.
+  Eigen::Vector2d goal(pose.x_m, pose.y_m);
+  double best = std::numeric_limits<double>::infinity();
+  const auto goals = me < static_cast<int>(s.goals.size())
+                         ? std::vector<Eigen::Vector2d>{s.goals[me]}
+                         : planning::ApproachGoals(s, c_.ga.approach_min_sigma_m, 0);
+  for (const auto& g : goals) {
     const double d = std::hypot(g.x() - pose.x_m, g.y() - pose.y_m);
     if (d < best) {
       best = d;
-      gx = g.x();
-      gy = g.y();
+      goal = g;
     }
   }
-  std::vector<double> u(static_cast<size_t>(s.steps));
-  for (int t = 0; t < s.steps; ++t) {
-    const double want = std::atan2(gy - pose.y_m, gx - pose.x_m);
-    const double err = models::WrapAngle(want - pose.psi_rad);
-    u[t] = std::clamp(err / s.dt_s, -v.omega_max_rps, v.omega_max_rps);
-    pose = models::UnicycleStep(pose, u[t], v.v0_mps, s.dt_s);
-  }
+  std::vector<double> u(static_cast<size_t>(s.steps), 0.0);
+  PursueFrom(pose, v.v0_mps, v.omega_max_rps, goal, s.dt_s, 0, &u);
   return u;
+}
+
+int PlannerCore::CoveredSteps(uint32_t v, uint32_t k) const {
+  auto pl = plans_.find(v);
+  if (pl == plans_.end()) return 0;
+  if (pl->second.epoch == k) return c_.steps;
+  const double end_s = static_cast<double>(pl->second.start_ns - EpochStartNs(k)) / kNs +
+                       pl->second.dt_s * static_cast<double>(pl->second.turn_rates.size());
+  return std::clamp(static_cast<int>(std::floor(end_s / c_.step_s + 0.5)), 0, c_.steps);
+}
+
+void PlannerCore::ExtrapolateTowards(const planning::Scenario& s, int i, int covered,
+                                     const Eigen::Vector2d& goal,
+                                     std::vector<double>* rates) const {
+  const planning::VehicleState& v = s.vehicles[i];
+  models::Pose2 pose{v.x_m, v.y_m, v.psi_rad};
+  for (int t = 0; t < covered && t < static_cast<int>(rates->size()); ++t)
+    pose = models::UnicycleStep(pose, (*rates)[t], v.v0_mps, s.dt_s);
+  PursueFrom(pose, v.v0_mps, v.omega_max_rps, goal, s.dt_s, static_cast<size_t>(covered), rates);
 }
 
 PlannerCore::Decision PlannerCore::Tick(int64_t now_ns, double wall_budget_s) {
@@ -350,11 +457,49 @@ PlannerCore::Decision PlannerCore::Tick(int64_t now_ns, double wall_budget_s) {
   planning::Plan start;
   int missing = 0;
   std::string error;
-  if (!BuildScenario(k, &s, &start, &missing, &error)) {
+  std::vector<uint32_t> ids;
+  int me = 0;
+  if (!BuildScenario(k, &s, &start, &missing, &error, &ids, &me)) {
     d.why = error;
     return d;
   }
-  const int me = static_cast<int>(s.vehicles.size()) - 1;
+  if (c_.roles && !s.targets.empty()) {
+    // Beyond the horizon: every vehicle of the scenario is pulled towards its formation slot,
+    // the formation of the highest-priority aircraft whose plan carries one (so that the whole
+    // team flies one formation), else this aircraft's own.
+    planning::Formation f;
+    std::map<uint32_t, planning::RoleSlot> roles;
+    if (!AdoptFormation(k, order, p, &roles, &f) || !roles.count(c_.vehicle_id)) {
+      roles = Roles(k, s.targets, &f);
+    } else {
+      d.adopted = true;
+    }
+    if (roles.count(c_.vehicle_id)) {
+      for (size_t i = 0; i < ids.size(); ++i) {
+        auto it = roles.find(ids[i]);
+        s.goals.push_back(it != roles.end()
+                              ? it->second.goal
+                              : Eigen::Vector2d(s.vehicles[i].x_m, s.vehicles[i].y_m));
+        s.goal_pull.push_back(it != roles.end() ? c_.role_options.PullFor(it->second.role) : 0.0);
+      }
+      d.role = roles.at(c_.vehicle_id);
+      d.team = static_cast<int>(f.vehicle.size());
+      formation_ = f;
+      // A higher-priority plan that did not arrive, and the plans the aircraft after this one
+      // have yet to make: the last plan as far as it goes, then the pursuit of that aircraft's
+      // own slot (it plans by the same rule), not straight flight.
+      for (int i = 0; i < static_cast<int>(ids.size()); ++i) {
+        if (i == me) continue;
+        const int covered = CoveredSteps(ids[i], k);
+        if (covered < c_.steps) ExtrapolateTowards(s, i, covered, s.goals[i], &start[i]);
+      }
+      for (const auto& [id, slot] : roles) d.result.formation.push_back({id, slot});
+      for (size_t g = 0; g < f.sensors.size(); ++g) {
+        d.result.shares.push_back(f.sensors[g]);
+        d.result.shares.push_back(f.relays[g]);
+      }
+    }
+  }
   const auto t0 = std::chrono::steady_clock::now();
   planning::PlanResult r;
   if (s.targets.empty()) {
@@ -405,6 +550,7 @@ PlannerCore::Decision PlannerCore::Tick(int64_t now_ns, double wall_budget_s) {
   out.evaluations = static_cast<uint32_t>(r.evaluations);
   out.priority = static_cast<uint32_t>(p + 1);
   out.extrapolated = missing > 0;
+  out.relay = d.team > 0 && d.role.role == planning::Role::kRelay;
   d.missing = missing;
   d.plan = true;
   last_planned_ = k;

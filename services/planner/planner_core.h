@@ -21,7 +21,9 @@
 #include "common/models/link.h"
 #include "common/models/unicycle.h"
 #include "common/planning/ga.h"
+#include "common/planning/roles.h"
 #include "common/planning/scenario.h"
+#include "common/util/config.h"
 
 namespace meshsense::planner {
 
@@ -59,7 +61,14 @@ struct PlannerConfig {
     planning::TargetPrior prior;
   };
   std::vector<SearchPrior> search;
+  /// Beyond the horizon: each aircraft heads for its slot of the team's formation (sensor or
+  /// relay, planning/roles.h) instead of the nearest unknown target. Off: the search pull alone.
+  bool roles = true;
+  planning::RoleOptions role_options;
 };
+
+/// The `search:` list of a `planner:` section (docs/planner.md): one prior per expected emitter.
+std::vector<PlannerConfig::SearchPrior> SearchPriorsFrom(const Config& planner_section);
 
 /// A vehicle's observed state (from VehicleState).
 struct Observed {
@@ -86,6 +95,15 @@ struct PlanRecord {
   uint32_t evaluations = 0;
   uint32_t priority = 0;
   bool extrapolated = false;  ///< planned with extrapolated or missing higher-priority plans
+  bool relay = false;         ///< this vehicle's formation role is a relay (planning/roles.h)
+  /// The team's formation this plan was made in (vehicle id, slot; target indices are not kept)
+  /// and its allocation per target (sensors, relays, ...), for the aircraft after this one.
+  struct FormationEntry {
+    uint32_t vehicle_id = 0;
+    planning::RoleSlot slot;
+  };
+  std::vector<FormationEntry> formation;
+  std::vector<int> shares;
 };
 
 struct EstimateRecord {
@@ -124,6 +142,10 @@ class PlannerCore {
     std::string why;  ///< "all plans held", "deadline", ...
     int missing = 0;  ///< higher-priority plans extrapolated or absent
     PlanRecord result;
+    /// This vehicle's slot in the team's formation (target < 0: roles off or no target).
+    planning::RoleSlot role;
+    int team = 0;          ///< vehicles in the formation
+    bool adopted = false;  ///< the formation came with a higher-priority aircraft's plan
   };
   /// Call often (every 100 ms of clock time at least); plans when the protocol says so.
   /// `wall_budget_s` caps the optimiser's wall time this epoch (0: evaluations only,
@@ -136,14 +158,38 @@ class PlannerCore {
   std::vector<uint32_t> Order(uint32_t k) const;
   int Position(const std::vector<uint32_t>& order) const;
   /// The scenario this vehicle would plan for epoch k now (for tests and diagnostics).
+  /// `ids` (may be null) receives the vehicle id of each of the scenario's vehicles, `me_index`
+  /// (may be null) this vehicle's index among them. With roles the aircraft after this one in the
+  /// order are included too (as anticipated, after this vehicle); `missing` counts only the ones
+  /// before it.
   bool BuildScenario(uint32_t k, planning::Scenario* s, planning::Plan* start, int* missing,
-                     std::string* error) const;
+                     std::string* error, std::vector<uint32_t>* ids = nullptr,
+                     int* me_index = nullptr) const;
+  /// The formation carried by the newest plan (epoch >= k - 2) of an aircraft before position p
+  /// in `order`, the highest priority among equally new ones; false when none carries one.
+  bool AdoptFormation(uint32_t k, const std::vector<uint32_t>& order, int p,
+                      std::map<uint32_t, planning::RoleSlot>* roles,
+                      planning::Formation* formation) const;
+  /// The team's formation for epoch k over `targets` (planning::AssignRoles on the positions
+  /// every aircraft holds alike, see Order), keyed by vehicle id; `previous` for hysteresis.
+  std::map<uint32_t, planning::RoleSlot> Roles(uint32_t k,
+                                               const std::vector<planning::TargetPrior>& targets,
+                                               planning::Formation* formation) const;
+
+  /// Steps of epoch k that vehicle v's latest plan covers (all when it is its epoch-k plan).
+  int CoveredSteps(uint32_t v, uint32_t k) const;
+  /// Replaces rates[covered..] of scenario vehicle i by the pursuit of `goal`.
+  void ExtrapolateTowards(const planning::Scenario& s, int i, int covered,
+                          const Eigen::Vector2d& goal, std::vector<double>* rates) const;
 
   const std::map<uint32_t, PlanRecord>& plans() const { return plans_; }
   uint32_t last_planned_epoch() const { return last_planned_; }
 
  private:
   std::optional<PlanRecord> LatestPlan(uint32_t vehicle) const;
+  /// Where vehicle v is for the purposes every aircraft must agree on at epoch k (the start of
+  /// its epoch k-1 plan, else its plan or state extrapolated); false when nothing is known.
+  bool CommonPosition(uint32_t v, uint32_t k, double* x, double* y) const;
   bool StartOf(uint32_t vehicle, uint32_t k, models::Pose2* pose, double* speed, double* z,
                double* omega, std::vector<double>* rates, bool* extrapolated) const;
 
@@ -153,6 +199,7 @@ class PlannerCore {
   std::map<uint32_t, PlanRecord> plans_;  // latest plan per vehicle (highest epoch)
   std::map<uint32_t, std::map<bool, EstimateRecord>> estimates_;
   uint32_t last_planned_ = 0;
+  planning::Formation formation_;  // the last epoch's, for hysteresis
 };
 
 }  // namespace meshsense::planner

@@ -1,5 +1,6 @@
 #include "planner_node.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <spdlog/spdlog.h>
@@ -28,6 +29,17 @@ PlanRecord FromMsg(const msg::Plan& m) {
   p.utility = m.utility();
   p.priority = m.priority();
   p.extrapolated = (m.flags() & 1) != 0;
+  p.relay = (m.flags() & 2) != 0;
+  for (const auto& r : m.formation()) {
+    PlanRecord::FormationEntry e;
+    e.vehicle_id = r.vehicle_id();
+    e.slot.role = r.role() == 1 ? planning::Role::kRelay : planning::Role::kSensor;
+    e.slot.relay_index = r.relay_index();
+    e.slot.target = r.target() == 0xff ? -1 : r.target();
+    e.slot.goal = Eigen::Vector2d(r.goal_x_m(), r.goal_y_m());
+    if (e.slot.goal.allFinite()) p.formation.push_back(e);
+  }
+  for (uint8_t x : m.formation_shares()) p.shares.push_back(x);
   double w = 0;
   for (double u : p.turn_rates) w = std::max(w, std::abs(u));
   p.omega_max_rps = std::max(w, 0.1);
@@ -58,7 +70,22 @@ msg::Plan ToMsg(const PlanRecord& p, uint32_t node) {
   m.planning_time_s(p.planning_time_s);
   m.evaluations(p.evaluations);
   m.priority(p.priority);
-  m.flags(p.extrapolated ? 1 : 0);
+  m.flags(static_cast<uint8_t>((p.extrapolated ? 1 : 0) | (p.relay ? 2 : 0)));
+  for (const auto& e : p.formation) {
+    if (m.formation().size() >= 16) break;
+    msg::RoleAssignment r;
+    r.vehicle_id(e.vehicle_id);
+    r.role(e.slot.role == planning::Role::kRelay ? 1 : 0);
+    r.relay_index(static_cast<uint8_t>(std::clamp(e.slot.relay_index, 0, 255)));
+    r.target(static_cast<uint8_t>(e.slot.target < 0 ? 0xff : std::min(e.slot.target, 254)));
+    r.goal_x_m(static_cast<float>(e.slot.goal.x()));
+    r.goal_y_m(static_cast<float>(e.slot.goal.y()));
+    m.formation().push_back(r);
+  }
+  for (int x : p.shares) {
+    if (m.formation_shares().size() >= 16) break;
+    m.formation_shares().push_back(static_cast<uint8_t>(std::clamp(x, 0, 255)));
+  }
   return m;
 }
 
@@ -111,17 +138,21 @@ PlannerConfig ConfigFrom(const Config& c, uint32_t node_id) {
   p.ga.approach_weight = c.GetInRange<double>("approach_nats_per_km", 0.05, 0.0, 10.0);
   p.ga.approach_min_sigma_m = c.GetInRange<double>("approach_min_sigma_m", 50.0, 0.0, 1e5);
   p.state_timeout_s = c.GetInRange<double>("state_timeout_s", 30.0, 0.1, 3600.0);
-  for (const Config& t : c.Sections("search")) {
-    PlannerConfig::SearchPrior sp;
-    sp.emitter_id = t.Require<uint32_t>("emitter_id");
-    const double sigma = t.GetInRange<double>("sigma_m", 300.0, 1.0, 1e5);
-    sp.prior.sensor = planning::Sensor::kRssi;
-    sp.prior.mean = planning::Vec4(t.Require<double>("x_m"), t.Require<double>("y_m"),
-                                   t.GetInRange<double>("kappa", 11.5, -200.0, 200.0),
-                                   t.GetInRange<double>("alpha", 3.5, 0.5, 10.0));
-    sp.prior.cov = planning::Vec4(sigma * sigma, sigma * sigma, 1e-7, 2e-4).asDiagonal();
-    p.search.push_back(sp);
-  }
+  // Beyond the horizon: the team's formation of sensors and relays (docs/planner.md, "Roles").
+  p.roles = c.Get<bool>("roles.enabled", true);
+  auto& r = p.role_options;
+  r.standoff_m = c.GetInRange<double>("roles.standoff_m", r.standoff_m, 0.0, 1e4);
+  r.sigma_ref_m = c.GetInRange<double>("roles.sigma_ref_m", r.sigma_ref_m, 0.1, 1e4);
+  r.late_value = c.GetInRange<double>("roles.late_value", r.late_value, 0.0, 1.0);
+  r.extra_sensor_gain =
+      c.GetInRange<double>("roles.extra_sensor_gain", r.extra_sensor_gain, 0.0, 0.99);
+  r.keep_margin = c.GetInRange<double>("roles.keep_margin", r.keep_margin, 0.0, 10.0);
+  r.keep_slot_m = c.GetInRange<double>("roles.keep_slot_m", r.keep_slot_m, 0.0, 1e4);
+  r.sensor_pull_nats_per_km =
+      c.GetInRange<double>("roles.sensor_pull_nats_per_km", p.ga.approach_weight, 0.0, 100.0);
+  r.relay_pull_nats_per_km =
+      c.GetInRange<double>("roles.relay_pull_nats_per_km", r.relay_pull_nats_per_km, 0.0, 100.0);
+  p.search = SearchPriorsFrom(c);
   return p;
 }
 
@@ -137,11 +168,15 @@ PlannerNode::PlannerNode(Service& s)
   // The optimiser's budget in clock seconds (wall = budget / sim speed): an epoch that runs out of
   // it still publishes the best plan found.
   budget_clock_s_ = c.GetInRange<double>("budget_s", 0.5, 0.001, 60.0);
+  // 0: write each plan once (reliable, transient local); else also repeat it at this period.
+  plan_repeat_s_ = c.GetInRange<double>("plan_repeat_s", 0.1, 0.0, 60.0);
   const bool use_link_model = c.Get<bool>("use_link_model", true);
   auto& h = s.health();
   for (const char* n :
        {"epochs", "deadline_epochs", "missing_plans", "planning_ms_last", "planning_ms_max",
-        "utility_milli", "rejected_states", "rejected_plans", "rejected_estimates"})
+        "utility_milli", "rejected_states", "rejected_plans", "rejected_estimates", "relay_epochs",
+        "sensor_epochs", "role_relay_index", "follower_epochs", "true_plan_epochs", "plan_repeats",
+        "missed_epochs", "over_budget_epochs"})
     h.Counter(n);
   s.loop().OnData(states_, [this](const msg::VehicleState& v, const auto&) {
     if (!Finite({v.x_m(), v.y_m(), v.z_m(), v.psi_rad(), v.speed_mps()}) || v.vehicle_id() == 0) {
@@ -181,28 +216,72 @@ PlannerNode::PlannerNode(Service& s)
       core_.OnLinkModel(models::LinkModel::Erfc(m.center_m(), m.width_m(), m.offset()));
     });
   }
-  s.loop().Every(s.clock(), 0.1, [this] { Tick(); });
+  s.loop().Every(s.clock(), 0.1, [this] {
+    Tick();
+    Repeat();
+  });
+}
+
+void PlannerNode::Repeat() {
+  if (!last_plan_ || plan_repeat_s_ <= 0 || !s_.clock().Valid()) return;
+  const int64_t now = s_.clock().NowNs();
+  if (now >= last_plan_end_ns_) {
+    last_plan_.reset();
+    return;
+  }
+  if (static_cast<double>(now - last_write_ns_) < plan_repeat_s_ * 1e9 - 1e6) return;
+  plans_out_.Write(*last_plan_);
+  last_write_ns_ = now;
+  s_.health().Counter("plan_repeats").fetch_add(1);
 }
 
 void PlannerNode::Tick() {
   if (!s_.clock().Valid()) return;
   // The wall-clock budget follows the clock's speed.
-  const auto d =
-      core_.Tick(s_.clock().NowNs(), budget_clock_s_ / std::max(1e-3, s_.clock().Speed()));
-  if (!d.plan) return;
+  const double wall_budget_s = budget_clock_s_ / std::max(1e-3, s_.clock().Speed());
+  const auto d = core_.Tick(s_.clock().NowNs(), wall_budget_s);
   auto& h = s_.health();
+  if (d.why == "missed") {
+    h.Counter("missed_epochs").fetch_add(1);
+    spdlog::warn("epoch {} missed: the planner got to it after the epoch had begun", d.epoch);
+  }
+  if (!d.plan) return;
+  if (d.result.planning_time_s > 1.5 * wall_budget_s + 0.005) {
+    h.Counter("over_budget_epochs").fetch_add(1);
+    spdlog::warn("epoch {}: planning took {:.1f} ms of a {:.1f} ms wall-clock budget", d.epoch,
+                 d.result.planning_time_s * 1e3, wall_budget_s * 1e3);
+  }
   h.Counter("epochs").fetch_add(1);
   if (d.why.rfind("deadline", 0) == 0) h.Counter("deadline_epochs").fetch_add(1);
   if (d.why.find("transit") != std::string::npos) h.Counter("transit_epochs").fetch_add(1);
   h.Counter("missing_plans").fetch_add(static_cast<uint64_t>(d.missing));
+  if (d.team > 0) {
+    const bool relay = d.role.role == planning::Role::kRelay;
+    h.Counter(relay ? "relay_epochs" : "sensor_epochs").fetch_add(1);
+    h.Set("role_relay_index", relay ? static_cast<uint64_t>(d.role.relay_index) : 0);
+  }
   const uint64_t ms = static_cast<uint64_t>(std::llround(d.result.planning_time_s * 1000.0));
   h.Set("planning_ms_last", ms);
   if (ms > h.Value("planning_ms_max")) h.Set("planning_ms_max", ms);
   h.Set("utility_milli", static_cast<uint64_t>(std::max(0.0, d.result.utility * 1000.0)));
-  plans_out_.Write(ToMsg(d.result, s_.node_id()));
-  spdlog::debug("epoch {}: priority {}, J {:.3f}, {} evaluations in {:.1f} ms ({}, {} missing)",
-                d.epoch, d.result.priority, d.result.utility, d.result.evaluations,
-                d.result.planning_time_s * 1e3, d.why, d.missing);
+  if (d.result.priority > 1) {
+    // The epoch-protocol measure: planned with the true plans of every aircraft before it.
+    h.Counter("follower_epochs").fetch_add(1);
+    if (d.missing == 0) h.Counter("true_plan_epochs").fetch_add(1);
+  }
+  last_plan_ = ToMsg(d.result, s_.node_id());
+  last_plan_end_ns_ = d.result.start_ns +
+                      static_cast<int64_t>(std::llround(
+                          d.result.dt_s * 1e9 * static_cast<double>(d.result.turn_rates.size())));
+  last_write_ns_ = s_.clock().NowNs();
+  plans_out_.Write(*last_plan_);
+  spdlog::debug(
+      "epoch {}: priority {}, J {:.3f}, {} evaluations in {:.1f} ms ({}, {} missing), role {} "
+      "{} of target {} at ({:.0f}, {:.0f})",
+      d.epoch, d.result.priority, d.result.utility, d.result.evaluations,
+      d.result.planning_time_s * 1e3, d.why, d.missing,
+      d.role.role == planning::Role::kRelay ? "relay" : "sensor", d.role.relay_index, d.role.target,
+      d.role.goal.x(), d.role.goal.y());
 }
 
 }  // namespace meshsense::planner

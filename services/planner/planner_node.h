@@ -1,6 +1,8 @@
 #pragma once
 // meshsense-planner: wires PlannerCore to the topics (one planner per aircraft).
 
+#include <optional>
+
 #include "common/dds/endpoint.h"
 #include "common/service/service.h"
 #include "planner_core.h"
@@ -16,9 +18,16 @@ class PlannerNode final : public Node {
 
  private:
   void Tick();
+  /// Writes the current plan again every plan_repeat_s of clock time until it ends: over a lossy
+  /// mesh each copy is another chance for the aircraft after this one (docs/planner.md).
+  void Repeat();
   Service& s_;
   PlannerCore core_;
   double budget_clock_s_;
+  double plan_repeat_s_ = 0.1;
+  std::optional<msg::Plan> last_plan_;
+  int64_t last_plan_end_ns_ = 0;
+  int64_t last_write_ns_ = 0;
   planning::GaOptions ga_;
   dds::Reader<msg::VehicleState> states_;
   dds::Reader<msg::Plan> plans_in_;

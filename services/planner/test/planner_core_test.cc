@@ -165,5 +165,109 @@ TEST(EpochProtocol, NoEstimatesMeansAGentleOrbit) {
     EXPECT_NEAR(u, 0.5 * models::Airframe::Tempest().omega_max_rps, 1e-12);
 }
 
+TEST(Roles, TheNearAircraftRelaysForTheFarOne) {
+  // One emitter 1100 m out, beyond direct range of the base: the aircraft already out senses, the
+  // one near the base becomes its relay, and both compute the same formation.
+  auto make = [](uint32_t v) {
+    PlannerCore c(Config(v));
+    c.OnEstimate(7, Emitter(1100, 0));
+    c.OnVehicleState(1, {995 * kSec, {100, 0, 0}, 100, 18});
+    c.OnVehicleState(2, {995 * kSec, {700, 0, 0}, 100, 18});
+    return c;
+  };
+  PlannerCore one = make(1), two = make(2);
+  const uint32_t k = 200;
+  const int64_t open = one.EpochStartNs(k) - 4 * kSec;
+  const auto a = one.Tick(open + 100'000'000);
+  ASSERT_TRUE(a.plan);
+  EXPECT_EQ(a.team, 2);
+  EXPECT_EQ(a.role.role, planning::Role::kRelay);
+  EXPECT_TRUE(a.result.relay);
+  EXPECT_GT(a.role.goal.x(), 200);
+  EXPECT_LT(a.role.goal.x(), 800);
+  two.OnPlan(a.result);
+  const auto b = two.Tick(open + 200'000'000);
+  ASSERT_TRUE(b.plan);
+  EXPECT_EQ(b.role.role, planning::Role::kSensor);
+  EXPECT_FALSE(b.result.relay);
+  EXPECT_EQ(b.missing, 0);
+  // With roles off the near aircraft heads for the emitter too.
+  PlannerConfig off = Config(1);
+  off.roles = false;
+  PlannerCore solo(off);
+  solo.OnEstimate(7, Emitter(1100, 0));
+  solo.OnVehicleState(1, {995 * kSec, {100, 0, 0}, 100, 18});
+  solo.OnVehicleState(2, {995 * kSec, {700, 0, 0}, 100, 18});
+  const auto c = solo.Tick(open + 100'000'000);
+  ASSERT_TRUE(c.plan);
+  EXPECT_EQ(c.team, 0);
+  EXPECT_FALSE(c.result.relay);
+}
+
+TEST(Roles, AMissingPlanIsExtrapolatedTowardsThatAircraftsSlot) {
+  PlannerCore core(Config(2));
+  planning::Scenario s;
+  s.dt_s = 1.0;
+  s.steps = 10;
+  planning::VehicleState v;  // at the origin heading North (x), 18 m/s
+  s.vehicles = {v};
+  std::vector<double> rates(10, 0.1);
+  const Eigen::Vector2d goal(0, 600);  // due East
+  core.ExtrapolateTowards(s, 0, 4, goal, &rates);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(rates[i], 0.1) << "the part the old plan covers stays";
+  EXPECT_GT(rates[4], 0.0) << "turns right, towards the East";
+  planning::Vec3 end[10], straight[10];
+  planning::Rollout(v, rates.data(), 10, 1.0, end);
+  std::vector<double> old(10, 0.1);
+  for (int i = 4; i < 10; ++i) old[i] = 0.0;
+  planning::Rollout(v, old.data(), 10, 1.0, straight);
+  EXPECT_LT((end[9].head<2>() - goal).norm(), (straight[9].head<2>() - goal).norm());
+  // Coverage: a plan of the previous epoch covers 5 of this epoch's 10 steps; none: 0.
+  core.OnPlan(PlanOf(1, 199, core.EpochStartNs(199), 0.1));
+  EXPECT_EQ(core.CoveredSteps(1, 200), 5);
+  EXPECT_EQ(core.CoveredSteps(1, 199), 10);
+  EXPECT_EQ(core.CoveredSteps(3, 200), 0);
+}
+
+TEST(Roles, TheFormationOfTheAircraftBeforeIsAdopted) {
+  // Vehicle 1's plan says vehicle 2 relays at (400, 0); vehicle 2 on its own would sense. It flies
+  // vehicle 1's formation, so the whole team flies one formation whatever each one holds.
+  PlannerCore two(Config(2));
+  two.OnEstimate(7, Emitter(1100, 0));
+  two.OnVehicleState(1, {995 * kSec, {100, 0, 0}, 100, 18});
+  two.OnVehicleState(2, {995 * kSec, {700, 0, 0}, 100, 18});
+  const uint32_t k = 200;
+  PlanRecord one = PlanOf(1, k, two.EpochStartNs(k), 0.0);
+  one.start = {100, 0, 0};
+  PlanRecord::FormationEntry a, b;
+  a.vehicle_id = 1;
+  a.slot.role = planning::Role::kSensor;
+  a.slot.goal = Eigen::Vector2d(950, 0);
+  b.vehicle_id = 2;
+  b.slot.role = planning::Role::kRelay;
+  b.slot.relay_index = 1;
+  b.slot.goal = Eigen::Vector2d(400, 0);
+  one.formation = {a, b};
+  one.shares = {1, 1};
+  two.OnPlan(one);
+  const auto d = two.Tick(two.EpochStartNs(k) - 4 * kSec + 100'000'000);
+  ASSERT_TRUE(d.plan);
+  EXPECT_TRUE(d.adopted);
+  EXPECT_EQ(d.role.role, planning::Role::kRelay);
+  EXPECT_NEAR(d.role.goal.x(), 400, 1e-9);
+  ASSERT_EQ(d.result.formation.size(), 2u);
+  EXPECT_EQ(d.result.shares, (std::vector<int>{1, 1}));
+  // A formation older than two epochs is not adopted: vehicle 2 computes its own (it senses).
+  PlannerCore later(Config(2));
+  later.OnEstimate(7, Emitter(1100, 0));
+  later.OnVehicleState(1, {1005 * kSec, {100, 0, 0}, 100, 18});
+  later.OnVehicleState(2, {1005 * kSec, {700, 0, 0}, 100, 18});
+  later.OnPlan(one);
+  const auto e = later.Tick(later.EpochStartNs(k + 3) - 4 * kSec + 2 * kSec);
+  ASSERT_TRUE(e.plan);
+  EXPECT_FALSE(e.adopted);
+  EXPECT_EQ(e.role.role, planning::Role::kSensor);
+}
+
 }  // namespace
 }  // namespace meshsense::planner
