@@ -21,7 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/dds/participant.h"
-#include "common/mesh/pair_drops.h"
+#include "common/mesh/routing.h"
 #include "common/netns/command.h"
 #include "common/netns/mesh.h"
 #include "common/service/notify_listener.h"
@@ -60,6 +60,8 @@ struct Settings {
   double planner_budget_s = 0.5;
   int planner_evaluations = 5000;
   double mesh_update_s = 1.0;
+  double route_hysteresis = 0.1;
+  double hop_penalty = 0.0;
   std::string log_level = "info";
 
   static Settings From(const Config& c) {
@@ -76,6 +78,8 @@ struct Settings {
     s.planner_evaluations =
         c.GetInRange<int>("planner_evaluations", s.planner_evaluations, 10, 10000000);
     s.mesh_update_s = c.GetInRange<double>("mesh_update_s", s.mesh_update_s, 0.1, 60.0);
+    s.route_hysteresis = c.GetInRange<double>("route_hysteresis", s.route_hysteresis, 0.0, 0.99);
+    s.hop_penalty = c.GetInRange<double>("hop_penalty", s.hop_penalty, 0.0, 0.99);
     s.log_level =
         c.GetChoice("log_level", s.log_level, {"trace", "debug", "info", "warn", "error"});
     return s;
@@ -116,6 +120,7 @@ class Mission {
   std::string out_, run_, logs_, cfg_dir_, pki_;
   uint32_t domain_ = 0;
   std::unique_ptr<netns::Mesh> mesh_;
+  std::unique_ptr<mesh::MeshRouter> router_;
   std::map<uint32_t, NodeInfo> nodes_;  // 0 = ground, aircraft ids
   NodeInfo sim_node_;
   std::unique_ptr<Supervisor> sup_;
@@ -169,6 +174,11 @@ void Mission::Prepare() {
         netns::Mesh::Create("ms" + std::to_string(getpid()), ids, /*with_sim=*/true, subnet));
     for (uint32_t id : ids) nodes_[id] = {id, mesh_->node(id).ip, ""};
     sim_node_ = {kSimNodeId, mesh_->node(netns::kSimNode).ip, ""};
+    mesh::RouterOptions ro;
+    ro.multihop = settings_.comm == "multihop";
+    ro.hysteresis = settings_.route_hysteresis;
+    ro.hop_penalty = settings_.hop_penalty;
+    router_ = std::make_unique<mesh::MeshRouter>(ids, ro);
     // The launcher watches from the simulator's namespace, which the mesh never drops.
     const std::string ns = "/run/netns/" + mesh_->node(netns::kSimNode).ns;
     const int fd = open(ns.c_str(), O_RDONLY | O_CLOEXEC);
@@ -397,43 +407,66 @@ void Mission::StartNodes() {
 
 void Mission::UpdateMesh(bool perfect) {
   if (!mesh_) return;
-  std::map<std::pair<uint32_t, uint32_t>, double> drops;
-  if (!perfect) {
-    std::vector<mesh::MeshPosition> pos = {{0, scenario_.base}};
-    const auto latest = obs_->LatestPositions();
-    for (const auto& a : scenario_.aircraft) {
-      auto it = latest.find(a.id);
-      pos.push_back(
-          {a.id, it != latest.end() ? it->second : Eigen::Vector3d(a.x_m, a.y_m, a.altitude_m)});
+  // The truth link qualities between every pair of nodes (ground station first, then the
+  // aircraft in the router's order); a partitioned node has none.
+  const auto& ids = router_->nodes();
+  const auto latest = obs_->LatestPositions();
+  std::vector<mesh::MeshPosition> pos;
+  for (uint32_t id : ids) {
+    Eigen::Vector3d at = scenario_.base;
+    if (id != 0) {
+      for (const auto& a : scenario_.aircraft)
+        if (a.id == id) at = Eigen::Vector3d(a.x_m, a.y_m, a.altitude_m);
+      if (auto it = latest.find(id); it != latest.end()) at = it->second;
     }
-    drops = mesh::PairDrops(pos, scenario_.link, settings_.comm == "multihop");
-    if (settings_.comm == "perfect") drops.clear();
+    pos.push_back({id, at});
   }
-  if (partitioned_ != 0) {
-    for (const auto& [a, na] : nodes_)
-      if (a != partitioned_) {
-        drops[{a, partitioned_}] = 1.0;
-        drops[{partitioned_, a}] = 1.0;
-      }
-  }
+  const int n = static_cast<int>(ids.size());
+  Eigen::MatrixXd beta = mesh::LinkBetas(pos, scenario_.link);
+  if (perfect || settings_.comm == "perfect")
+    beta = Eigen::MatrixXd::Ones(n, n) - Eigen::MatrixXd::Identity(n, n);
+  for (int i = 0; i < n; ++i)
+    if (partitioned_ != 0 && ids[i] == partitioned_) beta.row(i).setZero(), beta.col(i).setZero();
+  // Routes like B.A.T.M.A.N.'s from the link qualities (with hysteresis), installed as IP routes
+  // in every namespace; each link drops 1 - beta of what crosses it.
+  router_->Update(beta);
+  std::map<uint32_t, std::map<uint32_t, uint32_t>> next_hop;
+  std::map<std::pair<uint32_t, uint32_t>, double> drops;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      if (i == j) continue;
+      next_hop[ids[i]][ids[j]] = router_->NextHop(ids[i], ids[j]);
+      if (beta(i, j) < 1.0) drops[{ids[i], ids[j]}] = 1.0 - beta(i, j);
+    }
+  netns::Mesh::Traffic traffic;
   try {
-    mesh_->SetDrops(drops);
+    mesh_->SetRoutes(next_hop);  // rewrites only what changed
+    traffic = mesh_->SetLinkDrops(drops);
   } catch (const std::exception& e) {
     spdlog::warn("mesh update failed: {}", e.what());
   }
+  // The log: the state from now on (route delivery, hops, links) and what crossed the mesh since
+  // the previous entry (under that entry's state).
   json d = {{"t", static_cast<double>(obs_->sim_now_ns() - start_ns_) * 1e-9}};
-  const auto latest = obs_->LatestPositions();
   for (const auto& a : scenario_.aircraft) {
-    auto it = drops.find({a.id, 0});
-    d["beta"][std::to_string(a.id)] = 1.0 - (it == drops.end() ? 0.0 : it->second);
+    const std::string v = std::to_string(a.id);
+    d["beta"][v] = router_->RouteDelivery(a.id, 0);
+    d["hops"][v] = router_->Hops(a.id, 0);
+    d["route"][v] = router_->Route(a.id, 0);
     // The direct link alone (what the aircraft would have without relays).
-    auto p = latest.find(a.id);
-    const Eigen::Vector3d at =
-        p != latest.end() ? p->second : Eigen::Vector3d(a.x_m, a.y_m, a.altitude_m);
-    d["direct"][std::to_string(a.id)] = perfect || settings_.comm == "perfect"
-                                            ? 1.0
-                                            : scenario_.link.Beta((at - scenario_.base).norm());
+    const int i = static_cast<int>(std::find(ids.begin(), ids.end(), a.id) - ids.begin());
+    d["direct"][v] = beta(i, 0);
+    if (auto s = traffic.sent.find({a.id, 0}); s != traffic.sent.end())
+      d["e2e"][v] = {s->second, traffic.received[{a.id, 0}]};
   }
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j)
+      d["links"][std::to_string(ids[i]) + "-" + std::to_string(ids[j])] = beta(i, j);
+  for (const auto& [link, c] : traffic.links)
+    if (c.accepted + c.dropped > 0)
+      d["rx"][std::to_string(link.first) + ">" + std::to_string(link.second)] = {c.accepted,
+                                                                                 c.dropped};
+  d["route_changes"] = router_->changes();
   drops_log_.push_back(d);
 }
 

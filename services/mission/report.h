@@ -31,7 +31,8 @@ struct ReportInput {
       total;  ///< CounterTotal
   int processes = 0;
   int restarts = 0;
-  std::vector<nlohmann::json> drops;                  ///< {t, beta: {vehicle: p}}
+  std::vector<nlohmann::json>
+      drops;  ///< mesh updates: {t, beta, direct, hops, route, links, rx, e2e}
   std::vector<nlohmann::json> counters;               ///< {t, taken: {v: n}, live: {v: n}}
   std::vector<std::pair<double, double>> partitions;  ///< [start, end) in flight seconds
   std::string outcome;

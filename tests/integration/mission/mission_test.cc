@@ -1,10 +1,13 @@
-// A two-aircraft mission at 10x over the emulated mesh (network namespaces): the far emitter of
-// ch. 6.2 is localised, the far aircraft's measurements reach the base through the other one
-// while its own link is gone, nothing is lost once backfill has run, and the report and pictures
-// are complete.
+// Whole missions over the emulated mesh (network namespaces, packets forwarded hop by hop). A
+// two-aircraft mission at 10x: the far emitter of ch. 6.2 is localised, the far aircraft's
+// measurements reach the base through the other one while its own link is gone, nothing is lost
+// once backfill has run, and the report and pictures are complete. And the epoch protocol under
+// 50% and 90% link loss.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -90,6 +93,26 @@ TEST(Mission, TwoAircraftAtTenTimesOverTheEmulatedMeshConvergeRelayAndLoseNothin
   // Relay (ch. 6.2.3): measurements arrived live while their aircraft's own direct link to the
   // base was below 5%: the route through the other aircraft carried them.
   EXPECT_GT(relayed, 0u) << "no measurement arrived beyond direct range";
+  // Hop by hop: some aircraft's route to the base went through the other one (2 hops), packets
+  // crossed that route, and every link's measured delivery is near its truth beta.
+  int max_hops = 0;
+  for (const auto& v : r["vehicles"]) {
+    ASSERT_TRUE(v.contains("relay_hops") && v.contains("route_delivery")) << v.dump();
+    max_hops = std::max(max_hops, v.value("relay_hops_max", 0));
+  }
+  EXPECT_EQ(max_hops, 2);
+  EXPECT_EQ(r["mesh_routing"].value("forwarding", ""), "hop-by-hop");
+  uint64_t relayed_packets = 0;
+  for (const auto& rt : r["routes"])
+    if (rt.value("hops", 0) == 2) relayed_packets += rt.value("packets_received", uint64_t{0});
+  EXPECT_GT(relayed_packets, 0u) << r["routes"].dump();
+  ASSERT_FALSE(r["links"].empty());
+  for (const auto& l : r["links"]) {
+    if (l.value("packets", uint64_t{0}) < 2000) continue;
+    // Binomial spread of a few thousand packets is below 0.03; truth moves within an update.
+    EXPECT_NEAR(l["measured_delivery"].get<double>(), l["expected_delivery"].get<double>(), 0.08)
+        << l.dump();
+  }
 
   // The estimate converged: a 1250 m-away emitter located to within 60 m by the end, and well
   // within the 800 m listening radius it started from.
@@ -110,6 +133,89 @@ TEST(Mission, TwoAircraftAtTenTimesOverTheEmulatedMeshConvergeRelayAndLoseNothin
   Process ns({Ip(), "netns", "list"});
   ns.Wait(10);
   EXPECT_EQ(ns.Stdout().find("ms" + std::to_string(m.pid())), std::string::npos) << ns.Stdout();
+}
+
+// The epoch protocol under loss (issue 11 part 2): three planners (and every other service) run
+// over the emulated mesh with 50% and with 90% loss on every link, and the share of epochs each
+// lower-priority aircraft planned with the true plans of the aircraft before it (not
+// extrapolations) is reported. The loss is the scenario's link model made flat: erfc with its
+// centre at 1 m and a width of 100 km is 0.5 erfc(~0) = 0.5 at any distance of the mission, minus
+// the offset.
+struct Outcome {
+  json report;
+  double share_true = -1;  ///< aircraft 2 and 3: epochs planned with every higher-priority plan
+  int plans = 0;
+};
+
+Outcome RunAtLoss(const std::string& dir, double loss) {
+  const std::string scenario = dir + "/scenario.yaml";
+  std::ofstream(scenario)
+      << "name: epoch-loss\n"
+      << "duration_s: 100\nseed: 1\n"
+      << "base: {x_m: 0, y_m: 0, z_m: 2}\n"
+      << "link: {model: erfc, center_m: 1, width_m: 100000, offset: " << 0.5 - (1.0 - loss) << "}\n"
+      << "emitters:\n  - {id: 1, x_m: 300, y_m: 200}\n"
+      << "aircraft:\n"
+      << "  - {id: 1, x_m: 0, y_m: 0, psi_deg: 30, altitude_m: 100, priority: 1}\n"
+      << "  - {id: 2, x_m: -50, y_m: 30, psi_deg: 30, altitude_m: 110, "
+         "autopilot: udp, priority: 2}\n"
+      << "  - {id: 3, x_m: 50, y_m: -30, psi_deg: 30, altitude_m: 120, "
+         "priority: 3}\n"
+      << "mission: {comm: multihop, order: given, drain_max_wall_s: 30}\n"
+      << "planner:\n  search:\n    - {emitter_id: 1, x_m: 250, y_m: 150, "
+         "sigma_m: 300}\n";
+  const std::string out = dir + "/out";
+  Process m({BinDir() + "/meshsense-mission", "run", scenario, "--out", out, "--speed", "10",
+             "--mesh", "netns", "--seed", "1"});
+  Outcome o;
+  const auto rc = m.Wait(240);
+  EXPECT_TRUE(rc.has_value()) << "mission still running after 240 s\n" << m.Stderr();
+  if (!rc) return o;
+  EXPECT_EQ(*rc, 0) << m.Stderr();
+  std::ifstream in(out + "/report.json");
+  o.report = json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (!o.report.is_object()) return o;
+  int held = 0;
+  for (const auto& v : o.report["vehicles"]) {
+    const int plans = v.value("plans", 0), extrapolated = v.value("plans_extrapolated", 0);
+    if (v.value("id", 0) == 1) {
+      EXPECT_EQ(extrapolated, 0) << "the first aircraft has nobody's plan to wait for";
+      continue;
+    }
+    o.plans += plans;
+    held += plans - extrapolated;
+  }
+  if (o.plans > 0) o.share_true = static_cast<double>(held) / o.plans;
+  return o;
+}
+
+TEST(MissionEpochProtocol, ShareOfEpochsWithTheTruePlansAtFiftyAndNinetyPercentLinkLoss) {
+  if (!CanUseNamespaces()) GTEST_SKIP() << "needs root and ip netns (network namespaces)";
+  const std::string base = MakeTempDir("epoch-loss");
+  for (const double loss : {0.5, 0.9}) {
+    SCOPED_TRACE("loss " + std::to_string(loss));
+    const std::string dir = base + "/loss-" + std::to_string(static_cast<int>(loss * 100));
+    fs::create_directories(dir);
+    const Outcome o = RunAtLoss(dir, loss);
+    ASSERT_TRUE(o.report.is_object());
+    // The mesh did what it was told: every link that carried traffic lost about `loss`.
+    uint64_t packets = 0, delivered = 0;
+    for (const auto& l : o.report["links"]) {
+      packets += l.value("packets", uint64_t{0});
+      delivered += l.value("delivered", uint64_t{0});
+    }
+    ASSERT_GT(packets, 1000u);
+    EXPECT_NEAR(static_cast<double>(delivered) / static_cast<double>(packets), 1.0 - loss, 0.03);
+    // 100 s of 5 s epochs: about 20 plans per aircraft.
+    EXPECT_GE(o.plans, 2 * 15);
+    std::printf(
+        "epoch protocol at %.0f%% link loss: %.1f%% of %d epochs (aircraft 2, 3) planned "
+        "with the true higher-priority plans\n",
+        loss * 100, o.share_true * 100, o.plans);
+    RecordProperty("share_true_plans_loss_" + std::to_string(static_cast<int>(loss * 100)),
+                   std::to_string(o.share_true));
+    EXPECT_GE(o.share_true, 0.0);
+  }
 }
 
 }  // namespace
