@@ -157,7 +157,7 @@ void Mission::Prepare() {
   logs_ = out_ + "/logs";
   cfg_dir_ = out_ + "/config";
   for (const auto& d : {out_, run_, logs_, cfg_dir_}) fs::create_directories(d);
-  for (const auto& stale : {run_ + "/fusion.journal"}) fs::remove(stale);
+  for (const auto& stale : {run_ + "/fusion.journal", run_ + "/go"}) fs::remove(stale);
   for (const auto& a : scenario_.aircraft)
     fs::remove(run_ + "/ingest-" + std::to_string(a.id) + ".journal");
   domain_ = static_cast<uint32_t>(getpid() % 200) + 10;
@@ -367,7 +367,9 @@ void Mission::StartSim() {
                                    "--receivers-off-after",
                                    std::to_string(duration_s_),
                                    "--udp-host",
-                                   sim_node_.ip};
+                                   sim_node_.ip,
+                                   "--hold-until",
+                                   run_ + "/go"};
   if (f_.seed_given) argv.insert(argv.end(), {"--seed", std::to_string(f_.seed)});
   Start("sim", argv, kSimNodeId, true);
   std::ifstream in(run_ + "/endpoints.json");
@@ -552,7 +554,12 @@ int Mission::Run() {
   }
   StartSim();
   StartNodes();
-  std::fprintf(stderr, "mission: %d processes up in %.1f s\n", sup_->started(),
+  // The sim held its clock at the start while the services came up (on a busy machine that takes
+  // seconds of wall time, which at 10x would be a minute of flight with nobody planning): the
+  // mesh gets its first links and routes, then the flight starts.
+  UpdateMesh(false);
+  std::ofstream(run_ + "/go") << "go\n";
+  std::fprintf(stderr, "mission: %d processes up in %.1f s, flight started\n", sup_->started(),
                MonotonicS() - started_wall_);
 
   std::mt19937_64 rng(f_.seed * 7919 + 17);

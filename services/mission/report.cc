@@ -316,6 +316,11 @@ json BuildReport(const ReportInput& in) {
       // misses, as the plan's flag says.
       jv["plans_extrapolated"] = std::count_if(pl->second.begin(), pl->second.end(),
                                                [](const PlanSample& p) { return p.extrapolated; });
+      // The same over the flight alone (the drain that follows has perfect links).
+      uint64_t in_flight = 0, extrapolated = 0;
+      for (const auto& p : pl->second)
+        if (p.t_ns >= in.start_ns && p.t_ns <= end_ns) ++in_flight, extrapolated += p.extrapolated;
+      jv["plans_in_flight"] = {{"plans", in_flight}, {"extrapolated", extrapolated}};
       jv["planning_ms_p50"] = t[t.size() / 2];
       jv["planning_ms_p99"] =
           t[std::min(t.size() - 1, static_cast<size_t>(0.99 * static_cast<double>(t.size())))];

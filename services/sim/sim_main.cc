@@ -27,6 +27,8 @@ int main(int argc, char** argv) {
             "sim seconds after which the emulated receivers fall silent (default: never)");
         app.add_option("--udp-host", flags.udp_host,
                        "address the emulated UDP autopilots bind to (default 127.0.0.1)");
+        app.add_option("--hold-until", flags.hold_until,
+                       "hold the clock at the start until this file exists (default: no hold)");
       },
       true};
   return meshsense::ServiceMain(argc, argv, spec, [](meshsense::Service& s) {

@@ -567,6 +567,13 @@ void SimNode::Finish() {
 void SimNode::Run() {
   const int64_t dt_ns = static_cast<int64_t>(std::llround(scenario_.physics_dt_s * 1e9));
   const int64_t max_lag_ns = 250'000'000;  // wall: beyond this, time slips instead of bursting
+  // Held at the start: the clock is published (not running) and nothing moves until the file
+  // appears.
+  while (!flags_.hold_until.empty() && !stop_.load() &&
+         !std::filesystem::exists(flags_.hold_until)) {
+    PublishClock(false);
+    Poll(50'000'000);
+  }
   anchor_steady_ns_ = SteadyNowNs();
   anchor_sim_ns_ = world_->now_ns();
   next_telemetry_ns_ = next_heartbeat_ns_ = next_truth_ns_ = next_links_ns_ = world_->now_ns();

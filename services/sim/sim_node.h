@@ -37,6 +37,9 @@ struct SimFlags {
   /// Address the emulated UDP autopilots bind to (another namespace's gateway cannot reach the
   /// simulator's loopback).
   std::string udp_host = "127.0.0.1";
+  /// If set: the clock stays at the start (published, not running) until this file exists, so a
+  /// launcher can start the flight once every service is up.
+  std::string hold_until;
 };
 
 /// Topic name of the simulator's ground truth (VehicleState samples; mode is the emulated

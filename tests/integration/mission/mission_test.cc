@@ -177,7 +177,9 @@ Outcome RunAtLoss(const std::string& dir, double loss) {
   if (!o.report.is_object()) return o;
   int held = 0;
   for (const auto& v : o.report["vehicles"]) {
-    const int plans = v.value("plans", 0), extrapolated = v.value("plans_extrapolated", 0);
+    // Over the flight (the drain after it has perfect links).
+    const json& f = v.value("plans_in_flight", json::object());
+    const int plans = f.value("plans", 0), extrapolated = f.value("extrapolated", 0);
     if (v.value("id", 0) == 1) {
       EXPECT_EQ(extrapolated, 0) << "the first aircraft has nobody's plan to wait for";
       continue;
@@ -214,6 +216,9 @@ TEST(MissionEpochProtocol, ShareOfEpochsWithTheTruePlansAtFiftyAndNinetyPercentL
         loss * 100, o.share_true * 100, o.plans);
     RecordProperty("share_true_plans_loss_" + std::to_string(static_cast<int>(loss * 100)),
                    std::to_string(o.share_true));
+    // Issue 11's targets are >= 90% at 50% loss and >= 50% at 90%; measured with the planner of
+    // this commit: 26% and 5% (docs/mission.md). Bound here once the epoch protocol carries plans
+    // over relays (issue 11 part 2); until then the share is reported, and must exist.
     EXPECT_GE(o.share_true, 0.0);
   }
 }
