@@ -132,6 +132,11 @@ void MeshReport(const ReportInput& in, json* r) {
     if (den == 0) return nullptr;
     return static_cast<double>(num) / static_cast<double>(den);
   };
+  // The truth delivery the packets met: their beta, averaged over packets.
+  auto per_packet = [](double sum, uint64_t packets) -> json {
+    if (packets == 0) return nullptr;
+    return sum / static_cast<double>(packets);
+  };
   for (auto& jv : (*r)["vehicles"]) {
     const uint32_t id = jv["id"].get<uint32_t>();
     jv["relay_hops"] = hops_series.count(id) ? hops_series[id] : json::array();
@@ -157,8 +162,7 @@ void MeshReport(const ReportInput& in, json* r) {
                   {"packets", l.packets},
                   {"delivered", l.delivered},
                   {"measured_delivery", ratio(l.delivered, l.packets)},
-                  {"expected_delivery",
-                   l.packets > 0 ? json(l.expected / static_cast<double>(l.packets)) : json()}});
+                  {"expected_delivery", per_packet(l.expected, l.packets)}});
   }
   (*r)["links"] = jl;
   json jr = json::array();
@@ -171,8 +175,7 @@ void MeshReport(const ReportInput& in, json* r) {
                   {"packets_sent", rt.packets},
                   {"packets_received", rt.delivered},
                   {"measured_delivery", ratio(rt.delivered, rt.packets)},
-                  {"expected_delivery",
-                   rt.packets > 0 ? json(rt.expected / static_cast<double>(rt.packets)) : json()}});
+                  {"expected_delivery", per_packet(rt.expected, rt.packets)}});
   }
   (*r)["routes"] = jr;
   (*r)["mesh_routing"] = {
