@@ -18,6 +18,8 @@ MESHSENSE_PACKAGES=(
   openssl                                            # DDS Security certificates
   clang-format clang libclang-rt-14-dev              # format check, libFuzzer
   nodejs npm                                         # independent MAVLink implementation for interop tests
+  libcpp-httplib-dev                                 # meshsense-console's HTTP server (server-sent events)
+  chromium chromium-driver python3-selenium          # the console's test in a real (headless) browser
 )
 
 log() { echo "[meshsense] $*" >&2; }

@@ -1,4 +1,5 @@
-# /etc/meshsense/node-0.yaml: the ground station (meshsense-fusion, meshsense-linkmon@0).
+# /etc/meshsense/node-0.yaml: the ground station (meshsense-fusion, meshsense-linkmon@0,
+# meshsense-console).
 # Installed by deploy/install when absent; edit the mesh addresses before starting. Every key and
 # its default: docs/topics.md (node_id, clock, log_level, dds), docs/datapath.md (fusion),
 # docs/operations.md. A typo is refused at start-up with the file and key named.
@@ -22,3 +23,8 @@ fusion:
   journal: /var/lib/meshsense/fusion.journal
 linkmon:
   position: [0, 0, 2]             # the ground antenna in the mission's local frame [m]
+console:
+  listen: 127.0.0.1:8080          # the web page (docs/console.md); loopback only: use an SSH tunnel
+  # base: [0, 0, 2]               # default: where node 0's link monitor says the base is
+  # search:                       # search priors to draw (the planners' `search` list)
+  #   - {emitter_id: 1, x_m: 200, y_m: 150, sigma_m: 300}

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -23,11 +24,13 @@
 #include "common/dds/participant.h"
 #include "common/mesh/pair_drops.h"
 #include "common/netns/command.h"
+#include "common/netns/forward.h"
 #include "common/netns/mesh.h"
 #include "common/service/notify_listener.h"
 #include "common/util/clock.h"
 #include "observer.h"
 #include "report.h"
+#include "services/console/console_core.h"
 #include "services/sim/scenario.h"
 #include "supervisor.h"
 
@@ -109,6 +112,8 @@ class Mission {
   void WriteReport(const std::string& outcome);
   void InjectFault(std::mt19937_64& rng);
   void EndPartitionIfDue();
+  void PrepareConsole();
+  void StartConsole();
 
   MissionFlags f_;
   Settings settings_;
@@ -122,6 +127,8 @@ class Mission {
   std::map<std::string, std::unique_ptr<NotifyListener>> notify_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<Observer> obs_;
+  std::optional<console::ListenAddress> console_;  // where the browser connects (--console)
+  std::unique_ptr<netns::TcpForward> console_forward_;
   json endpoints_;
   int64_t start_ns_ = 0;
   double duration_s_ = 0;
@@ -169,6 +176,7 @@ void Mission::Prepare() {
         netns::Mesh::Create("ms" + std::to_string(getpid()), ids, /*with_sim=*/true, subnet));
     for (uint32_t id : ids) nodes_[id] = {id, mesh_->node(id).ip, ""};
     sim_node_ = {kSimNodeId, mesh_->node(netns::kSimNode).ip, ""};
+    PrepareConsole();  // its listening socket in the host's namespace, before we leave it
     // The launcher watches from the simulator's namespace, which the mesh never drops.
     const std::string ns = "/run/netns/" + mesh_->node(netns::kSimNode).ns;
     const int fd = open(ns.c_str(), O_RDONLY | O_CLOEXEC);
@@ -178,6 +186,7 @@ void Mission::Prepare() {
   } else {
     for (uint32_t id : ids) nodes_[id] = {id, "127.0.0.1", ""};
     sim_node_ = {kSimNodeId, "127.0.0.1", ""};
+    PrepareConsole();
   }
   if (settings_.security) {
     pki_ = out_ + "/pki";
@@ -253,7 +262,19 @@ void Mission::MakeConfigs() {
     n["linkmon"]["position"].push_back(scenario_.base.x());
     n["linkmon"]["position"].push_back(scenario_.base.y());
     n["linkmon"]["position"].push_back(scenario_.base.z());
-    Overrides(&n, {"fusion", "linkmon"});
+    if (console_) {
+      // Inside the ground namespace the console listens on that namespace's own loopback; the
+      // launcher forwards the requested address of this machine to it (StartConsole).
+      YAML::Node c = n["console"];
+      c["listen"] = (mesh_ ? std::string("127.0.0.1") : console_->host) + ":" +
+                    std::to_string(console_->port);
+      for (double v : {scenario_.base.x(), scenario_.base.y(), scenario_.base.z()})
+        c["base"].push_back(v);
+      // The planners' search priors, so the page draws where the team was told to look.
+      const YAML::Node search = YAML::LoadFile(f_.scenario)["planner"]["search"];
+      if (search && search.IsSequence()) c["search"] = YAML::Clone(search);
+    }
+    Overrides(&n, {"fusion", "linkmon", "console"});
     nodes_[0].config = write("node-0", n);
   }
   for (const auto& a : scenario_.aircraft) {
@@ -387,6 +408,10 @@ void Mission::StartNodes() {
   };
   svc(0, "fusion");
   svc(0, "linkmon");
+  if (console_) {
+    svc(0, "console");
+    StartConsole();
+  }
   for (const auto& a : scenario_.aircraft) {
     svc(a.id, "gateway");
     svc(a.id, "ingest");
@@ -590,6 +615,7 @@ int Mission::Run() {
   if (g_interrupted.load()) outcome = "interrupted";
   WriteReport(outcome);
   const int killed = sup_->StopAll(5.0);
+  console_forward_.reset();
   if (killed > 0) spdlog::warn("{} processes had to be killed", killed);
   obs_.reset();
   participant_.reset();
@@ -598,6 +624,23 @@ int Mission::Run() {
       "mission: report in %s/report.json, pictures %s/{mission,errors,links}.png, logs %s\n",
       out_.c_str(), out_.c_str(), logs_.c_str());
   return outcome == "completed" ? 0 : 1;
+}
+
+void Mission::PrepareConsole() {
+  if (f_.console.empty()) return;
+  std::string error;
+  console_ = console::ParseListen(f_.console, &error);
+  if (!console_) throw ConfigError("--console: " + error);
+  // With the emulated mesh the ground node has a network namespace of its own: listen here (the
+  // host's namespace, still this thread's) and forward into it. Nothing leaves this machine.
+  if (mesh_) console_forward_ = std::make_unique<netns::TcpForward>(console_->host, console_->port);
+}
+
+void Mission::StartConsole() {
+  if (console_forward_)
+    console_forward_->Start("/run/netns/" + mesh_->node(0).ns, "127.0.0.1", console_->port);
+  std::fprintf(stderr, "mission: console on http://%s:%d/\n", console_->host.c_str(),
+               console_->port);
 }
 
 void Mission::EndPartitionIfDue() {

@@ -23,6 +23,9 @@ struct MissionFlags {
   std::vector<std::string> faults;    ///< kill, partition, discovery
   std::string security = "scenario";  ///< on | off | scenario (the scenario's mission.security)
   bool keep_namespaces = false;
+  /// --console [ADDR]: run meshsense-console on the ground node, reachable at ADDR on this
+  /// machine ("": no console).
+  std::string console;
 };
 
 /// Runs a mission; returns the process exit code. Errors before the mission starts throw.

@@ -34,6 +34,10 @@ int main(int argc, char** argv) {
     c->add_option("--security", f.security,
                   "DDS Security: on, off, or as the scenario's mission.security says")
         ->check(CLI::IsMember({"on", "off", "scenario"}));
+    c->add_option("--console", f.console,
+                  "run the ground-station console (meshsense-console) and serve it on ADDR of this "
+                  "machine (default 127.0.0.1:8080)")
+        ->expected(0, 1);
   };
   auto* r = app.add_subcommand("run", "run one mission and write report.json and pictures");
   common(r, run);
@@ -47,6 +51,8 @@ int main(int argc, char** argv) {
   s->add_option("--faults", faults, "comma-separated: kill, partition, discovery");
   CLI11_PARSE(app, argc, argv);
   MissionFlags f = r->parsed() ? run : soak;
+  if ((r->parsed() ? r : s)->count("--console") > 0 && f.console.empty())
+    f.console = "127.0.0.1:8080";
   f.seed_given = (r->parsed() ? r : s)->count("--seed") > 0;
   if (f.soak) {
     std::stringstream ss(faults);

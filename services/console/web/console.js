@@ -163,11 +163,13 @@ function drawPanels(s) {
   document.getElementById('stale_s').textContent = s.stale_s;
   document.querySelector('#health tbody').innerHTML = s.health.map(h => {
     const cls = h.stale ? 'stale' : (h.state === 'degraded' ? 'degraded' : '');
-    const moved = h.moved.map(c => `<span class="moved">${esc(c.name)}</span> ${c.value} (${c.delta > 0 ? '+' : ''}${c.delta})`).join(', ');
+    const shown = h.moved.slice(0, 8);
+    const moved = shown.map(c => `<span class="moved">${esc(c.name)}</span> ${c.value} (${c.delta > 0 ? '+' : ''}${c.delta})`).join(', ') +
+      (h.moved.length > shown.length ? ` and ${h.moved.length - shown.length} more` : '');
     return `<tr class="${cls}" data-node="${h.node}" data-service="${esc(h.service)}" data-stale="${h.stale}">` +
       `<td>${h.node}</td><td>${esc(h.service)}</td><td>${h.stale ? 'SILENT' : esc(h.state)}${h.detail ? ': ' + esc(h.detail) : ''}</td>` +
       `<td class="num">${age(h.uptime_s)}</td><td class="num">${h.restarts}</td><td class="num">${fmt(h.rss_mb, 0)} MB</td>` +
-      `<td>${moved}</td><td>${age(h.age_s)} ago</td></tr>`;
+      `<td class="counters">${moved}</td><td>${age(h.age_s)} ago</td></tr>`;
   }).join('');
 }
 

@@ -1,0 +1,210 @@
+#!/usr/bin/python3
+"""meshsense-console in a real browser (issue 13): a short mission over the emulated mesh at 10x
+with --console, Debian's headless Chromium driven by Selenium. Checks that aircraft markers move,
+an emitter's 2-sigma ellipse shrinks, a SIGKILLed service turns red within 3 s, nothing in the page
+fetches off this machine, the page loads in < 1 s and a change reaches the screen in < 1 s; saves a
+screenshot. Usage: console_browser_test.py BIN_DIR SOURCE_DIR [SCREENSHOT.png]"""
+import json
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+bin_dir, src = sys.argv[1], sys.argv[2]
+screenshot_copy = sys.argv[3] if len(sys.argv) > 3 else os.environ.get("MESHSENSE_CONSOLE_SCREENSHOT")
+CHROMIUM, DRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
+
+def skip(why):
+    print("SKIP: " + why)
+    sys.exit(77)
+
+if os.geteuid() != 0 or subprocess.run(["ip", "netns", "list"], capture_output=True).returncode:
+    skip("needs root and ip netns (network namespaces)")
+if not (os.path.exists(CHROMIUM) and os.path.exists(DRIVER)):
+    skip("needs Debian's chromium and chromium-driver")
+try:
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+except ImportError:
+    skip("needs python3-selenium")
+
+failures = []
+def check(ok, what):
+    print(("PASS: " if ok else "FAIL: ") + what, flush=True)
+    if not ok:
+        failures.append(what)
+
+# A free port on this machine's loopback for the console.
+with socket.socket() as s:
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+url = f"http://127.0.0.1:{port}/"
+work = tempfile.mkdtemp(prefix="meshsense-console-")
+out = f"{work}/mission"
+cmd = [f"{bin_dir}/meshsense-mission", "run", f"{src}/deploy/scenarios/single-near.yaml", "--out", out,
+       "--speed", "10", "--mesh", "netns", "--seed", "1", "--duration", "600",
+       "--console", f"127.0.0.1:{port}"]
+print(" ".join(cmd), flush=True)
+mission = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+lines, console_up = [], threading.Event()
+def read_stderr():
+    for line in mission.stderr:
+        lines.append(line)
+        if f"console on {url}" in line:
+            console_up.set()
+threading.Thread(target=read_stderr, daemon=True).start()
+
+def service_pids(name, node):
+    """Host PIDs of this mission's meshsense-<name> --node-id <node> (not their unshare wrappers)."""
+    pids = []
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            argv = open(f"/proc/{d}/cmdline", "rb").read().split(b"\0")
+        except OSError:
+            continue
+        if (argv and os.path.basename(argv[0]) == f"meshsense-{name}".encode() and
+                out.encode() in b" ".join(argv) and b"--node-id" in argv and
+                argv[argv.index(b"--node-id") + 1] == str(node).encode()):
+            pids.append(int(d))
+    return pids
+
+driver = None
+try:
+    check(console_up.wait(60), f"mission printed the console URL {url}")
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = CHROMIUM
+    for flag in ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                 "--window-size=1400,1250", f"--user-data-dir={work}/chromium"]:
+        opts.add_argument(flag)
+    opts.set_capability("goog:loggingPrefs", {"performance": "ALL"})
+    driver = webdriver.Chrome(service=Service(DRIVER), options=opts)
+    driver.set_page_load_timeout(10)
+    js = driver.execute_script
+
+    driver.get_log("performance")  # drop what the browser did before it opened the page
+    driver.get(url)
+    nav = js("const n = performance.getEntriesByType('navigation')[0]; return n.toJSON();")
+    load_ms = nav["loadEventEnd"] - nav["startTime"]
+    check(0 < load_ms < 1000, f"page load {load_ms:.0f} ms < 1000 ms (first byte "
+                              f"{nav['responseStart'] - nav['startTime']:.0f} ms, DOM content loaded "
+                              f"{nav['domContentLoadedEventEnd'] - nav['startTime']:.0f} ms)")
+
+    def wait_for(what, fn, timeout):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            v = fn()
+            if v:
+                return v
+            time.sleep(0.05)
+        return None
+
+    def aircraft():
+        return js("return [...document.querySelectorAll('g.aircraft')].map(g => "
+                  "[+g.dataset.vehicle, +g.dataset.x, +g.dataset.y]);")
+    first = wait_for("aircraft", aircraft, 30)
+    check(bool(first), f"aircraft markers on the map: {first}")
+    def moved():
+        now = aircraft()
+        return now and first and any(((a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2) ** 0.5 > 20
+                                     for a in now for b in first if a[0] == b[0])
+    check(bool(wait_for("moved", moved, 20)), "an aircraft marker moved more than 20 m")
+    frames0, t0 = js("return window.consoleStats.frames;"), time.monotonic()
+    got = wait_for("frames", lambda: js("return window.consoleStats.frames;") >= frames0 + 8, 10)
+    rate = 8 / (time.monotonic() - t0) if got else 0
+    check(rate >= 2, f"updates at {rate:.1f} Hz >= 2 Hz")
+
+    def ellipse():
+        return js("const e = document.querySelector('ellipse.estimate[data-emitter]'); "
+                  "return e ? [e.dataset.emitter, e.dataset.estimator, +e.dataset.a] : null;")
+    e0 = wait_for("ellipse", ellipse, 30)
+    check(bool(e0), f"an emitter ellipse is drawn: {e0}")
+    def shrunk():
+        a = js("const e = document.querySelector(`ellipse.estimate[data-emitter='${arguments[0]}']"
+               "[data-estimator='${arguments[1]}']`); return e ? +e.dataset.a : null;", e0[0], e0[1])
+        return a if a is not None and a < 0.7 * e0[2] else None
+    e1 = wait_for("shrink", shrunk, 40) if e0 else None
+    check(bool(e1), f"emitter {e0 and e0[0]}'s {e0 and e0[1]} 2-sigma ellipse shrank: "
+                    f"{e0 and e0[2]} m -> {e1} m")
+
+    # SIGKILL the ground station's link monitor and keep it down (the mission's supervisor
+    # restarts it, as systemd would) until its row turns red.
+    row = "#health tr[data-node='0'][data-service='linkmon']"
+    check(bool(wait_for("row", lambda: js(f"return document.querySelector(\"{row}\")?.dataset.stale === 'false';"), 10)),
+          "the ground linkmon's health row is there and not stale")
+    victims = service_pids("linkmon", 0)
+    check(len(victims) == 1, f"found the ground linkmon process {victims}")
+    t_kill = time.monotonic()
+    red_after = None
+    while time.monotonic() - t_kill < 5:
+        for pid in service_pids("linkmon", 0):
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        if js(f"return document.querySelector(\"{row}\")?.dataset.stale;") == "true":
+            red_after = time.monotonic() - t_kill
+            break
+        time.sleep(0.02)
+    check(red_after is not None and red_after <= 3.0,
+          f"SIGKILLed service turned red {red_after if red_after is None else round(red_after, 2)} s after the kill (<= 3 s)")
+    cls = js(f"return document.querySelector(\"{row}\").className;")
+    check("stale" in cls, f"its row has the red 'stale' class ({cls})")
+    back = wait_for("back", lambda: js(f"const r = document.querySelector(\"{row}\"); "
+                                       "return r && r.dataset.stale === 'false' && +r.children[4].textContent >= 1;"), 20)
+    check(bool(back), "it came back (restarted by the supervisor) and the table counts the restart")
+
+    st = js("return window.consoleStats;")
+    lat = sorted(st["latencies"])
+    if lat:
+        p50, worst = lat[len(lat) // 2], lat[-1]
+        check(worst < 1000, f"change to screen: p50 {p50:.0f} ms, max {worst:.0f} ms over {len(lat)} frames (< 1000 ms)")
+    else:
+        check(False, "no latency measured")
+
+    # Nothing fetched from anywhere but this machine: the page's own resource entries and every
+    # network request in Chrome's log (chrome:// pages of the browser itself, such as the new-tab
+    # page of a fresh profile, are not network requests).
+    local = re.compile(r"^(https?|wss?)://(127\.\d+\.\d+\.\d+|localhost)(:\d+)?/")
+    network = re.compile(r"^(https?|wss?|ftp)://")
+    entries = js("return performance.getEntries().filter(e => e.name.includes('://')).map(e => e.name);")
+    log = [json.loads(m["message"])["message"] for m in driver.get_log("performance")]
+    sent = [m["params"] for m in log if m["method"] == "Network.requestWillBeSent"]
+    page = [p["request"]["url"] for p in sent if p.get("documentURL", "").startswith(url)]
+    requested = [p["request"]["url"] for p in sent if network.match(p["request"]["url"])]
+    off = sorted({u for u in entries + requested if not local.match(u)})
+    check(len(page) >= 4 and not off,
+          f"every request is on this machine (the page's {len(page)}: {sorted(set(page))}; "
+          f"{len(requested)} network requests in all; off-machine: {off})")
+
+    shot = f"{out}/console.png"
+    driver.save_screenshot(shot)
+    print(f"screenshot {shot}")
+    if screenshot_copy:
+        shutil.copy(shot, screenshot_copy)
+finally:
+    if driver:
+        driver.quit()
+    if mission.poll() is None:
+        mission.send_signal(signal.SIGINT)
+        try:
+            mission.wait(60)
+        except subprocess.TimeoutExpired:
+            mission.kill()
+            mission.wait()
+    print("".join(lines[-15:]))
+
+left = subprocess.run(["pgrep", "-f", out], capture_output=True, text=True).stdout.split()
+check(not left, f"no process of the mission left running ({left})")
+with socket.socket() as s:
+    check(s.connect_ex(("127.0.0.1", port)) != 0, "the console's port is closed after the mission")
+print(f"{len(failures)} failed" if failures else "all passed")
+sys.exit(1 if failures else 0)
