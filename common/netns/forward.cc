@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
 #include <sched.h>
 #include <sys/socket.h>
@@ -132,6 +133,10 @@ void TcpForward::Pipe(int client, std::string host, int port) {
     std::lock_guard<std::mutex> lock(mutex_);
     open_fds_.insert(target);
   }
+  // Forward each chunk as it comes, without waiting for the peer's delayed ACK (Nagle).
+  const int one = 1;
+  setsockopt(client, IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
+  if (target >= 0) setsockopt(target, IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
   if (target >= 0 && !stop_.load() &&
       connect(target, reinterpret_cast<const sockaddr*>(&a), sizeof(a)) == 0) {
     char buf[16384];

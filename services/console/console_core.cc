@@ -206,7 +206,10 @@ bool ConsoleState::OnHealth(const msg::ServiceHealth& h, int64_t rx_ns) {
   auto [it, fresh] = health_.try_emplace(std::make_pair(h.node_id(), service));
   HealthView& s = it->second;
   // Every instance is PID 1 in its own PID namespace: a restart shows as uptime going back.
-  if (!fresh && h.uptime_s() + 0.5 < s.last.uptime_s()) ++s.restarts;
+  if (!fresh && h.uptime_s() + 0.5 < s.last.uptime_s()) {
+    ++s.restarts;
+    s.counters.clear();  // a new instance counts from zero: no change across the restart
+  }
   s.last = h;
   s.rx_ns = rx_ns;
   const int64_t window_ns = static_cast<int64_t>(o_.moved_window_s * 1e9);

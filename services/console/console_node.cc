@@ -118,6 +118,9 @@ ConsoleNode::ConsoleNode(Service& s)
   http_ = std::make_unique<httplib::Server>();
   const size_t threads = max_clients_ + 4;
   http_->new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  // Small writes (headers, then the body; one event per frame) go out at once, not after the
+  // peer's delayed ACK.
+  http_->set_tcp_nodelay(true);
   http_->set_keep_alive_timeout(5);
   http_->set_read_timeout(5);
   http_->set_write_timeout(5);

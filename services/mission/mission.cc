@@ -167,6 +167,7 @@ void Mission::Prepare() {
 
   std::vector<uint32_t> ids = {0};
   for (const auto& a : scenario_.aircraft) ids.push_back(a.id);
+  PrepareConsole();  // its listening socket in the host's namespace, before the launcher leaves it
   if (f_.mesh == "netns") {
     if (geteuid() != 0)
       throw std::runtime_error("--mesh netns needs root (network namespaces); use --mesh ideal");
@@ -176,7 +177,6 @@ void Mission::Prepare() {
         netns::Mesh::Create("ms" + std::to_string(getpid()), ids, /*with_sim=*/true, subnet));
     for (uint32_t id : ids) nodes_[id] = {id, mesh_->node(id).ip, ""};
     sim_node_ = {kSimNodeId, mesh_->node(netns::kSimNode).ip, ""};
-    PrepareConsole();  // its listening socket in the host's namespace, before we leave it
     // The launcher watches from the simulator's namespace, which the mesh never drops.
     const std::string ns = "/run/netns/" + mesh_->node(netns::kSimNode).ns;
     const int fd = open(ns.c_str(), O_RDONLY | O_CLOEXEC);
@@ -186,7 +186,6 @@ void Mission::Prepare() {
   } else {
     for (uint32_t id : ids) nodes_[id] = {id, "127.0.0.1", ""};
     sim_node_ = {kSimNodeId, "127.0.0.1", ""};
-    PrepareConsole();
   }
   if (settings_.security) {
     pki_ = out_ + "/pki";
@@ -633,7 +632,8 @@ void Mission::PrepareConsole() {
   if (!console_) throw ConfigError("--console: " + error);
   // With the emulated mesh the ground node has a network namespace of its own: listen here (the
   // host's namespace, still this thread's) and forward into it. Nothing leaves this machine.
-  if (mesh_) console_forward_ = std::make_unique<netns::TcpForward>(console_->host, console_->port);
+  if (f_.mesh == "netns")
+    console_forward_ = std::make_unique<netns::TcpForward>(console_->host, console_->port);
 }
 
 void Mission::StartConsole() {

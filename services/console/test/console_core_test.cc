@@ -138,6 +138,18 @@ TEST(ConsoleState, SilentServiceTurnsStaleAndRestartsAreCounted) {
   EXPECT_EQ((*Row(j, 0, "linkmon"))["restarts"].get<int>(), 0);
 }
 
+TEST(ConsoleState, ARestartedInstanceShowsNoChangeAcrossTheRestart) {
+  ConsoleState s;
+  s.OnHealth(Health(0, "fusion", 50.0, 40), 1 * kS);
+  s.OnHealth(Health(0, "fusion", 0.2, 0), 2 * kS);  // counters start at zero again
+  auto j = s.Snapshot(2 * kS);
+  EXPECT_TRUE((*Row(j, 0, "fusion"))["moved"].empty());
+  s.OnHealth(Health(0, "fusion", 1.2, 3), 3 * kS);
+  j = s.Snapshot(3 * kS);
+  ASSERT_EQ((*Row(j, 0, "fusion"))["moved"].size(), 1u);
+  EXPECT_EQ((*Row(j, 0, "fusion"))["moved"][0]["delta"].get<int>(), 3);
+}
+
 TEST(ConsoleState, CountersThatMovedWithinTheWindow) {
   ConsoleOptions o;
   o.moved_window_s = 10.0;
