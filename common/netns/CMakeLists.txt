@@ -5,7 +5,7 @@ meshsense_library(netns
   PUBLIC_DEPS Threads::Threads)
 
 meshsense_test(netns_test
-  SOURCES test/mesh_test.cc
+  SOURCES test/mesh_test.cc test/forward_test.cc
   DEPS meshsense::netns
   LABELS integration
   TIMEOUT 120)

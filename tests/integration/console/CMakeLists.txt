@@ -6,3 +6,7 @@ add_test(NAME console.browser_shows_the_mission_live
           ${PROJECT_SOURCE_DIR})
 set_tests_properties(console.browser_shows_the_mission_live PROPERTIES
   LABELS integration TIMEOUT 180 SKIP_RETURN_CODE 77)
+
+add_test(NAME console.service_config_and_http
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/console_service_test.py ${MESHSENSE_BIN_DIR})
+set_tests_properties(console.service_config_and_http PROPERTIES LABELS integration TIMEOUT 120)
