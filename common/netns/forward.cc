@@ -86,12 +86,11 @@ void TcpForward::Stop() {
   if (stop_.exchange(true)) return;
   if (wake_[1] >= 0) (void)!write(wake_[1], "x", 1);
   if (accept_thread_.joinable()) accept_thread_.join();
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    for (int fd : open_fds_) shutdown(fd, SHUT_RDWR);
-  }
-  for (auto& t : pipes_)
-    if (t.joinable()) t.join();
+  // Wake every connection thread and wait for them (they hold `this`); bounded, though a
+  // shut-down socket returns at once.
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (int fd : open_fds_) shutdown(fd, SHUT_RDWR);
+  idle_.wait_for(lock, std::chrono::seconds(5), [this] { return active_ == 0; });
 }
 
 void TcpForward::AcceptLoop(int ns_fd, std::string host, int port) {
@@ -112,17 +111,17 @@ void TcpForward::AcceptLoop(int ns_fd, std::string host, int port) {
     if (!(p[0].revents & POLLIN)) continue;
     const int client = accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC);
     if (client < 0) continue;
-    if (active_.load() >= max_connections_) {
-      close(client);
-      continue;
-    }
-    ++active_;
-    ++connections_;
     {
       std::lock_guard<std::mutex> lock(mutex_);
+      if (active_ >= max_connections_) {
+        close(client);
+        continue;
+      }
+      ++active_;
       open_fds_.insert(client);
     }
-    pipes_.emplace_back([this, client, host, port] { Pipe(client, host, port); });
+    ++connections_;
+    std::thread([this, client, host, port] { Pipe(client, host, port); }).detach();
   }
 }
 
@@ -161,6 +160,7 @@ void TcpForward::Pipe(int client, std::string host, int port) {
     close(fd);
   }
   --active_;
+  idle_.notify_all();
 }
 
 }  // namespace meshsense::netns

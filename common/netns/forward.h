@@ -7,11 +7,11 @@
 /// enters the target namespace before it connects anywhere.
 
 #include <atomic>
+#include <condition_variable>
 #include <mutex>
 #include <set>
 #include <string>
 #include <thread>
-#include <vector>
 
 namespace meshsense::netns {
 
@@ -41,10 +41,10 @@ class TcpForward {
   int max_connections_;
   std::thread accept_thread_;
   std::mutex mutex_;
+  std::condition_variable idle_;
   std::set<int> open_fds_;
-  std::vector<std::thread> pipes_;
+  int active_ = 0;  // connection threads running (detached; Stop waits for them), under mutex_
   std::atomic<bool> stop_{false};
-  std::atomic<int> active_{0};
   std::atomic<uint64_t> connections_{0};
 };
 

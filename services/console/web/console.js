@@ -4,7 +4,8 @@
 
 const COLORS = ['#1565c0', '#c62828', '#6a1b9a', '#00838f', '#ef6c00', '#558b2f', '#4e342e', '#283593'];
 const stats = { frames: 0, latencies: [], lastLatencyMs: null, maxLatencyMs: 0, renderMs: 0,
-                connected: false, lastFrame: null, firstFrameMs: null };
+                connected: false, lastFrame: null, firstFrameMs: null,
+                staleSince: {} };  // "node/service" -> Date.now() when its row was first drawn red
 window.consoleStats = stats;
 
 function esc(v) {
@@ -178,6 +179,11 @@ function render(s) {
   drawMap(s);
   drawPanels(s);
   const now = Date.now();
+  for (const h of s.health) {
+    const key = h.node + '/' + h.service;
+    if (!h.stale) delete stats.staleSince[key];
+    else if (!(key in stats.staleSince)) stats.staleSince[key] = now;
+  }
   stats.renderMs = performance.now() - t0;
   stats.frames += 1;
   stats.lastFrame = s.frame;
