@@ -184,7 +184,14 @@ Formation AssignRoles(const Vec3& base, const models::LinkModel& link,
     const Eigen::Vector2d mu = targets[g].mean.head<2>();
     const double r = (sense[g] - mu).norm();
     for (int i = 0; i < f.sensors[g]; ++i) {
-      const double a = (i - 0.5 * (f.sensors[g] - 1)) * M_PI / 3.0;
+      // The first sensor heads for the target itself: orbiting it gives the range measurements
+      // the geometry that a point off to one side lacks (the ring ambiguity). Further sensors
+      // spread around the sensing side.
+      if (i == 0) {
+        slots.push_back({g, Role::kSensor, 0, mu});
+        continue;
+      }
+      const double a = (i % 2 ? 1.0 : -1.0) * ((i + 1) / 2) * M_PI / 3.0;
       const Eigen::Vector2d u(std::cos(a) * towards[g][0] - std::sin(a) * towards[g][1],
                               std::sin(a) * towards[g][0] + std::cos(a) * towards[g][1]);
       slots.push_back({g, Role::kSensor, 0, mu + r * u});

@@ -23,7 +23,8 @@ namespace meshsense::planning {
 enum class Role { kSensor, kRelay };
 
 struct RoleOptions {
-  /// Sensing point: the target's mean moved this far towards the base [m].
+  /// Sensing point: the target's mean moved this far towards the base [m]; the chain of relays
+  /// ends there (the first sensor's slot is the target itself, where its orbit sees all sides).
   double standoff_m = 150.0;
   /// Information value of a target: ln(1 + sigma^2 / sigma_ref^2), sigma its position standard
   /// deviation: a vague target is worth much, a localised one little.

@@ -278,7 +278,8 @@ bool PlannerCore::StartOf(uint32_t v, uint32_t k, models::Pose2* pose, double* s
 
 bool PlannerCore::BuildScenario(uint32_t k, planning::Scenario* s, planning::Plan* start,
                                 int* missing, std::string* error, std::vector<uint32_t>* ids,
-                                int* me_index) const {
+                                int* me_index, std::vector<uint32_t>* target_ids) const {
+  if (target_ids) target_ids->clear();
   const auto order = Order(k);
   const int p = Position(order);
   *missing = 0;
@@ -350,11 +351,17 @@ bool PlannerCore::BuildScenario(uint32_t k, planning::Scenario* s, planning::Pla
     one.targets = {t};
     if (!planning::Validate(one).empty()) continue;  // a broken estimate is not planned on
     planned.insert(id);
-    if (static_cast<int>(s->targets.size()) < planning::kMaxTargets) s->targets.push_back(t);
+    if (static_cast<int>(s->targets.size()) < planning::kMaxTargets) {
+      s->targets.push_back(t);
+      if (target_ids) target_ids->push_back(id);
+    }
   }
   for (const auto& sp : c_.search) {
     if (planned.count(sp.emitter_id)) continue;
-    if (static_cast<int>(s->targets.size()) < planning::kMaxTargets) s->targets.push_back(sp.prior);
+    if (static_cast<int>(s->targets.size()) < planning::kMaxTargets) {
+      s->targets.push_back(sp.prior);
+      if (target_ids) target_ids->push_back(0);
+    }
   }
   // Plan to be within earshot of where the emitter probably is, not just of its mean: the
   // radius shrinks by listen_margin_sigmas of the least certain target's position (at least to a
@@ -388,6 +395,21 @@ void PursueFrom(models::Pose2 pose, double v0, double omega_max, const Eigen::Ve
 }
 
 }  // namespace
+
+std::vector<planning::TargetPrior> PlannerCore::ValueTargets(
+    const planning::Scenario& s, const std::vector<uint32_t>& target_ids) const {
+  std::vector<planning::TargetPrior> out = s.targets;
+  for (size_t g = 0; g < out.size() && g < target_ids.size(); ++g) {
+    auto it = estimates_.find(target_ids[g]);
+    if (target_ids[g] == 0 || it == estimates_.end()) continue;
+    for (const auto& [batch, e] : it->second) {
+      const Eigen::Matrix2d p = e.cov.topLeftCorner<2, 2>();
+      if (p.allFinite() && p.trace() > out[g].cov.topLeftCorner<2, 2>().trace())
+        out[g].cov.topLeftCorner<2, 2>() = 0.5 * (p + p.transpose());
+    }
+  }
+  return out;
+}
 
 std::vector<double> PlannerCore::PursuitRates(const planning::Scenario& s, int me) const {
   const planning::VehicleState& v = s.vehicles[me];
@@ -459,7 +481,8 @@ PlannerCore::Decision PlannerCore::Tick(int64_t now_ns, double wall_budget_s) {
   std::string error;
   std::vector<uint32_t> ids;
   int me = 0;
-  if (!BuildScenario(k, &s, &start, &missing, &error, &ids, &me)) {
+  std::vector<uint32_t> target_ids;
+  if (!BuildScenario(k, &s, &start, &missing, &error, &ids, &me, &target_ids)) {
     d.why = error;
     return d;
   }
@@ -470,7 +493,7 @@ PlannerCore::Decision PlannerCore::Tick(int64_t now_ns, double wall_budget_s) {
     planning::Formation f;
     std::map<uint32_t, planning::RoleSlot> roles;
     if (!AdoptFormation(k, order, p, &roles, &f) || !roles.count(c_.vehicle_id)) {
-      roles = Roles(k, s.targets, &f);
+      roles = Roles(k, ValueTargets(s, target_ids), &f);
     } else {
       d.adopted = true;
     }

@@ -164,7 +164,12 @@ class PlannerCore {
   /// before it.
   bool BuildScenario(uint32_t k, planning::Scenario* s, planning::Plan* start, int* missing,
                      std::string* error, std::vector<uint32_t>* ids = nullptr,
-                     int* me_index = nullptr) const;
+                     int* me_index = nullptr, std::vector<uint32_t>* target_ids = nullptr) const;
+  /// The targets as the formation values them: a target counts as localised only when both the
+  /// live and the batch estimate say so (the larger position covariance of the two), since a
+  /// batch solve over one arc of measurements can be confidently wrong.
+  std::vector<planning::TargetPrior> ValueTargets(const planning::Scenario& s,
+                                                  const std::vector<uint32_t>& target_ids) const;
   /// The formation carried by the newest plan (epoch >= k - 2) of an aircraft before position p
   /// in `order`, the highest priority among equally new ones; false when none carries one.
   bool AdoptFormation(uint32_t k, const std::vector<uint32_t>& order, int p,

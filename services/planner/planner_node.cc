@@ -257,6 +257,13 @@ void PlannerNode::Tick() {
   h.Counter("missing_plans").fetch_add(static_cast<uint64_t>(d.missing));
   if (d.team > 0) {
     const bool relay = d.role.role == planning::Role::kRelay;
+    const std::string role = (relay ? "relay " + std::to_string(d.role.relay_index) : "sensor") +
+                             " of target " + std::to_string(d.role.target);
+    if (role != last_role_)
+      spdlog::info("epoch {}: role {} at ({:.0f}, {:.0f}) in a team of {} ({})", d.epoch, role,
+                   d.role.goal.x(), d.role.goal.y(), d.team,
+                   d.adopted ? "the formation of an aircraft before" : "own formation");
+    last_role_ = role;
     h.Counter(relay ? "relay_epochs" : "sensor_epochs").fetch_add(1);
     h.Set("role_relay_index", relay ? static_cast<uint64_t>(d.role.relay_index) : 0);
   }

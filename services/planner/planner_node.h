@@ -28,6 +28,7 @@ class PlannerNode final : public Node {
   std::optional<msg::Plan> last_plan_;
   int64_t last_plan_end_ns_ = 0;
   int64_t last_write_ns_ = 0;
+  std::string last_role_;
   planning::GaOptions ga_;
   dds::Reader<msg::VehicleState> states_;
   dds::Reader<msg::Plan> plans_in_;
