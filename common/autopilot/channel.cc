@@ -146,7 +146,7 @@ class UdpChannel final : public ByteChannel {
   ~UdpChannel() override { Close(); }
   bool Open(std::string* error) override {
     Close();
-    have_remote_ = false;
+    have_remote_ = stranger_ = false;
     if (!remote_text_.empty()) {
       if (!ParseAddress(remote_text_, &remote_, error)) return false;
       have_remote_ = true;
@@ -168,8 +168,9 @@ class UdpChannel final : public ByteChannel {
     const ssize_t r = ::recvfrom(fd_, buf, n, 0, reinterpret_cast<sockaddr*>(&from), &len);
     if (r >= 0) {
       if (remote_text_.empty()) {
-        remote_ = from;
-        have_remote_ = true;
+        last_from_ = from;
+        stranger_ = !have_remote_ || from.sin_addr.s_addr != remote_.sin_addr.s_addr ||
+                    from.sin_port != remote_.sin_port;
       }
       return r;
     }
@@ -183,13 +184,21 @@ class UdpChannel final : public ByteChannel {
     return w == static_cast<ssize_t>(n);
   }
   std::string Describe() const override {
-    return "udp " + local_ + " -> " + (remote_text_.empty() ? "<last sender>" : remote_text_);
+    return "udp " + local_ + " -> " +
+           (remote_text_.empty() ? "<the autopilot's address>" : remote_text_);
+  }
+  bool last_read_from_stranger() const override { return stranger_; }
+  void AdoptSender() override {
+    if (!stranger_) return;
+    remote_ = last_from_;
+    have_remote_ = true;
+    stranger_ = false;
   }
 
  private:
   std::string local_, remote_text_;
-  sockaddr_in remote_{};
-  bool have_remote_ = false;
+  sockaddr_in remote_{}, last_from_{};
+  bool have_remote_ = false, stranger_ = false;
   int fd_ = -1;
 };
 

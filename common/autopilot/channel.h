@@ -33,13 +33,23 @@ class ByteChannel {
   /// Sends the bytes; false when the link refused them (full, closed, no peer yet).
   virtual bool Write(const uint8_t* data, size_t n) = 0;
   virtual std::string Describe() const = 0;
+  /// A datagram link that learns its peer (UDP with no fixed remote): true when the datagram the
+  /// last Read returned came from a sender other than the current peer (or before there is one).
+  /// Its bytes must not steer the link: the caller checks them on their own and calls
+  /// AdoptSender() only when they hold a valid frame from the configured autopilot. Streams and
+  /// fixed remotes: always false.
+  virtual bool last_read_from_stranger() const { return false; }
+  /// Makes the sender of the last Read the peer that Write sends to (no-op unless
+  /// last_read_from_stranger()).
+  virtual void AdoptSender() {}
 };
 
 /// A serial device (or a pseudo-terminal, or a symlink to one) in raw 8N1 mode at `baud`.
 /// Opening flushes stale input.
 std::unique_ptr<ByteChannel> MakeSerialChannel(const std::string& device, int baud);
 /// A UDP socket bound to `local` ("ip:port", port 0 = any), sending to `remote` ("ip:port"), or,
-/// when `remote` is empty, to whoever sent the last datagram.
+/// when `remote` is empty, to the peer the caller adopted (AdoptSender) from the datagrams it read:
+/// a datagram from anyone else is only flagged (last_read_from_stranger), never followed.
 std::unique_ptr<ByteChannel> MakeUdpChannel(const std::string& local, const std::string& remote);
 
 /// A SocketCAN-style acceptance filter: a frame passes when (can_id & mask) == (id & mask), with

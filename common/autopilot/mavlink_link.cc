@@ -82,6 +82,17 @@ class MavlinkLink final : public AutopilotLink {
       const ssize_t n = channel_->Read(buf, sizeof buf);
       if (n < 0) return false;
       if (n == 0) break;
+      if (channel_->last_read_from_stranger()) {
+        // A datagram from someone other than the autopilot we talk to: it redirects our
+        // setpoints and commands only if it holds a valid frame from the configured autopilot.
+        if (!FromAutopilot(buf, static_cast<size_t>(n))) {
+          ++rejected_senders_;
+          continue;
+        }
+        channel_->AdoptSender();
+        ++peer_changes_;
+        parser_.Reset();  // a partial frame of the previous peer
+      }
       parser_.Feed(buf, static_cast<size_t>(n), [&](const mav::Frame& f) { OnFrame(f, events); });
     }
     return true;
@@ -143,7 +154,9 @@ class MavlinkLink final : public AutopilotLink {
             {"mav_seq_gaps", s.seq_gaps},
             {"mav_send_failures", send_failures_},
             {"mav_foreign_frames", foreign_},
-            {"mav_bad_values", bad_values_}};
+            {"mav_bad_values", bad_values_},
+            {"mav_udp_rejected", rejected_senders_},
+            {"mav_udp_peer_changes", peer_changes_}};
   }
   std::string Describe() const override { return "mavlink over " + channel_->Describe(); }
 
@@ -162,6 +175,17 @@ class MavlinkLink final : public AutopilotLink {
     m.target_system = options_.target_system;
     m.target_component = options_.target_component;
     return Send(m);
+  }
+
+  /// Whether a datagram holds a valid frame (known message, checksum right) from the configured
+  /// autopilot's system and component. Parsed on its own: nothing of it reaches parser_ unless so.
+  bool FromAutopilot(const uint8_t* data, size_t n) const {
+    mav::Parser probe;
+    bool found = false;
+    probe.Feed(data, n, [&](const mav::Frame& f) {
+      found = found || (f.sysid == options_.target_system && f.compid == options_.target_component);
+    });
+    return found;
   }
 
   void OnFrame(const mav::Frame& f, std::vector<ApEvent>* events) {
@@ -255,6 +279,7 @@ class MavlinkLink final : public AutopilotLink {
   std::vector<uint8_t> out_;
   uint8_t loiter_confirmation_ = 0, offboard_confirmation_ = 0;
   uint64_t send_failures_ = 0, foreign_ = 0, bad_values_ = 0;
+  uint64_t rejected_senders_ = 0, peer_changes_ = 0;
 };
 
 }  // namespace

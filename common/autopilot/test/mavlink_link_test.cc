@@ -200,6 +200,98 @@ TEST(MavlinkLink, OverUdpOnLoopback) {
   close(ap);
 }
 
+uint64_t CounterOf(const AutopilotLink& link, const std::string& name) {
+  for (const auto& [k, v] : link.Counters())
+    if (k == name) return v;
+  ADD_FAILURE() << "no counter " << name;
+  return 0;
+}
+
+/// Sends a datagram from `fd` to the link's own UDP address.
+void SendTo(int fd, const AutopilotLink& link, const std::vector<uint8_t>& bytes) {
+  sockaddr_in to{};
+  socklen_t len = sizeof to;
+  ASSERT_EQ(getsockname(link.fd(), reinterpret_cast<sockaddr*>(&to), &len), 0);
+  ASSERT_EQ(sendto(fd, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&to), len),
+            static_cast<ssize_t>(bytes.size()));
+}
+
+/// Frames waiting on a UDP socket now (loopback delivers within sendto, so nothing is in flight).
+size_t FramesWaiting(int fd) {
+  mav::Parser parser;
+  size_t frames = 0;
+  uint8_t buf[2048];
+  ssize_t r;
+  while ((r = recv(fd, buf, sizeof buf, MSG_DONTWAIT)) > 0)
+    parser.Feed(buf, static_cast<size_t>(r), [&](const mav::Frame&) { ++frames; });
+  return frames;
+}
+
+// With no fixed udp.remote the link answers the autopilot it learnt, and only a valid frame from
+// the configured system and component teaches it: a garbage datagram or another system's frame
+// from another local socket does not redirect its setpoints and commands.
+TEST(MavlinkLink, UdpFollowsOnlyTheConfiguredAutopilot) {
+  std::string err;
+  int port = 0;
+  const int ap = BindUdp("127.0.0.1:0", &port, &err);
+  const int intruder = BindUdp("127.0.0.1:0", &port, &err);
+  const int restarted = BindUdp("127.0.0.1:0", &port, &err);
+  ASSERT_GE(ap, 0) << err;
+  ASSERT_GE(intruder, 0) << err;
+  ASSERT_GE(restarted, 0) << err;
+  protocol::LocalFrame frame;
+  auto link = MakeMavlinkLink(MakeUdpChannel("127.0.0.1:0", ""), Options(), frame);
+  ASSERT_TRUE(link->Connect(&err)) << err;
+  EXPECT_FALSE(link->SendHeartbeat(GatewayActivity::kIdle, 0)) << "no peer yet";
+
+  // A stranger speaks first: garbage, then valid frames of another system and of another
+  // component of our vehicle. None is followed.
+  mav::Encoder other_system(9, 1), other_component(4, 2), autopilot(4, 1);
+  std::vector<uint8_t> foreign, camera;
+  other_system.Encode(mav::Heartbeat{}, &foreign);
+  other_component.Encode(mav::Heartbeat{}, &camera);
+  for (const auto& d : {std::vector<uint8_t>{0xFD, 0x09, 0x00, 0x55, 0xAA, 0x01}, foreign, camera})
+    SendTo(intruder, *link, d);
+  std::vector<ApEvent> ev;
+  for (int i = 0; i < 50 && CounterOf(*link, "mav_udp_rejected") < 3; ++i) {
+    if (WaitReadable(link->fd(), 100)) {
+      ASSERT_TRUE(link->Receive(&ev));
+    }
+  }
+  EXPECT_EQ(CounterOf(*link, "mav_udp_rejected"), 3u);
+  EXPECT_TRUE(ev.empty());
+  EXPECT_FALSE(link->SendHeartbeat(GatewayActivity::kIdle, 0)) << "still no peer";
+  EXPECT_EQ(FramesWaiting(intruder), 0u);
+
+  // The autopilot's telemetry makes it the peer.
+  SendTo(ap, *link, Telemetry(autopilot, frame));
+  CheckTelemetry(ReceiveN(*link, 5));
+  SendCommands(*link);
+  EXPECT_EQ(FramesWaiting(ap), 4u);
+  EXPECT_EQ(CounterOf(*link, "mav_udp_peer_changes"), 1u);
+
+  // One garbage datagram from another local socket: commands still go to the autopilot.
+  SendTo(intruder, *link, {0x00, 0xFD, 0x03, 0x55, 0xAA});
+  ASSERT_TRUE(WaitReadable(link->fd()));
+  ev.clear();
+  ASSERT_TRUE(link->Receive(&ev));
+  EXPECT_TRUE(ev.empty());
+  EXPECT_EQ(CounterOf(*link, "mav_udp_rejected"), 4u);
+  SendCommands(*link);
+  EXPECT_EQ(FramesWaiting(ap), 4u);
+  EXPECT_EQ(FramesWaiting(intruder), 0u);
+
+  // The autopilot restarted on another port: its valid frames move the link there.
+  SendTo(restarted, *link, Telemetry(autopilot, frame));
+  CheckTelemetry(ReceiveN(*link, 5));
+  SendCommands(*link);
+  EXPECT_EQ(FramesWaiting(restarted), 4u);
+  EXPECT_EQ(FramesWaiting(ap), 0u);
+  EXPECT_EQ(CounterOf(*link, "mav_udp_peer_changes"), 2u);
+  EXPECT_EQ(CounterOf(*link, "mav_udp_rejected"), 4u);
+  for (int fd : {ap, intruder, restarted}) close(fd);
+}
+
 TEST(MavlinkLink, ModesFromPx4Heartbeats) {
   mav::Heartbeat hb;
   hb.autopilot = mav::kMavAutopilotPx4;
