@@ -18,6 +18,7 @@ MESHSENSE_PACKAGES=(
   openssl                                            # DDS Security certificates
   clang-format clang libclang-rt-14-dev              # format check, libFuzzer
   nodejs npm                                         # independent MAVLink implementation for interop tests
+  cyclonedds-dev cyclonedds-tools                    # an outside DDS implementation and its idlc (DDS interop tests)
 )
 
 log() { echo "[meshsense] $*" >&2; }

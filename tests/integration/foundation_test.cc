@@ -9,6 +9,7 @@
 
 #include "common/dds/endpoint.h"
 #include "common/dds/loop.h"
+#include "tests/integration/topic_names.h"
 #include "tests/support/process.h"
 
 namespace meshsense::testing {
@@ -38,9 +39,7 @@ void RoundTripAllTopics(bool udp_only) {
   ASSERT_TRUE(rc.has_value()) << "receiver did not finish";
   EXPECT_EQ(*rc, 0) << receiver.Stdout() << receiver.Stderr();
   const std::string out = receiver.Stdout();
-  for (const char* t : {"VehicleState", "Plan", "RssiMeasurement", "BearingMeasurement",
-                        "BackfillRequest", "MeasurementBatch", "TargetEstimate", "Heartbeat",
-                        "LinkStatus", "LinkModel", "ServiceHealth", "SimClock", "DeliveryReport"})
+  for (const char* t : kTopicTypes)
     EXPECT_NE(out.find(std::string(t) + " intact"), std::string::npos) << t << "\n" << out;
 }
 

@@ -13,6 +13,7 @@
 #include "common/dds/endpoint.h"
 #include "common/util/clock.h"
 #include "sample_fill.h"
+#include "topic_names.h"
 
 namespace meshsense {
 namespace {
@@ -78,13 +79,7 @@ int ProbeMain(int argc, char** argv) {
   Probe<msg::SimClock> l(p, suffix, publish);
   Probe<msg::DeliveryReport> m(p, suffix, publish);
   const int64_t deadline = SteadyNowNs() + static_cast<int64_t>(timeout * 1e9);
-  const char* names[] = {"VehicleState",    "Plan",
-                         "RssiMeasurement", "BearingMeasurement",
-                         "BackfillRequest", "MeasurementBatch",
-                         "TargetEstimate",  "Heartbeat",
-                         "LinkStatus",      "LinkModel",
-                         "ServiceHealth",   "SimClock",
-                         "DeliveryReport"};
+  const auto& names = testing::kTopicTypes;
   std::set<int> ok;
   while (SteadyNowNs() < deadline) {
     if (publish) {
@@ -104,19 +99,19 @@ int ProbeMain(int argc, char** argv) {
     } else {
       int r[] = {a.Check(), b.Check(), c.Check(), d.Check(), e.Check(), f.Check(), g.Check(),
                  h.Check(), i.Check(), j.Check(), k.Check(), l.Check(), m.Check()};
-      for (int n = 0; n < 13; ++n) {
+      for (int n = 0; n < testing::kTopicCount; ++n) {
         if (r[n] < 0) {
           std::printf("%s: received with a field changed\n", names[n]);
           return 1;
         }
         if (r[n] > 0 && ok.insert(n).second) std::printf("%s intact\n", names[n]);
       }
-      if (ok.size() == 13) return 0;
+      if (ok.size() == static_cast<size_t>(testing::kTopicCount)) return 0;
     }
     usleep(20'000);
   }
   if (receive) {
-    for (int n = 0; n < 13; ++n)
+    for (int n = 0; n < testing::kTopicCount; ++n)
       if (!ok.count(n)) std::printf("%s never arrived\n", names[n]);
     return 1;
   }
