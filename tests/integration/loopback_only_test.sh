@@ -3,6 +3,10 @@
 # non-loopback address. The participants run in a namespace of our own with a veth interface
 # (198.18.7.1) to a second namespace; nftables counts every packet leaving through the veth and
 # every packet arriving at the peer, ss lists every socket the participants hold.
+# The participants: meshsense-ping (our layer and plain Fast DDS), or the command given as arguments
+# (the Cyclone DDS exchange of tests/interop/cyclone). MESHSENSE_LOOPBACK_ANY_BIND=1 accepts receive
+# sockets bound to 0.0.0.0 (Cyclone DDS 0.10 has no option to bind them to its interface); the
+# packet counters still must stay at 0.
 set -euo pipefail
 BIN=${MESHSENSE_BIN_DIR:?}
 NS=msloop$$
@@ -31,17 +35,23 @@ table inet probe {
 }
 NFT
 # Discovery, matching and 400 round trips through our layer and plain Fast DDS, both styles.
-ip netns exec "$A" "$BIN/meshsense-ping" --samples 400 --rounds 1 >/dev/null 2>"${TMPDIR:-/tmp}/$NS.err" &
+if [ $# -gt 0 ]; then
+  ip netns exec "$A" "$@" >/dev/null 2>"${TMPDIR:-/tmp}/$NS.err" &
+else
+  ip netns exec "$A" "$BIN/meshsense-ping" --samples 400 --rounds 1 >/dev/null 2>"${TMPDIR:-/tmp}/$NS.err" &
+fi
 PING=$!
+any=${MESHSENSE_LOOPBACK_ANY_BIND:-0}
 # While it runs, every UDP socket in the namespace must be bound to loopback.
 bad=""
 for _ in $(seq 1 40); do
   kill -0 $PING 2>/dev/null || break
   s=$(ip netns exec "$A" ss -uanH | awk '{print $4}' | grep -v -E '^127\.' || true)
+  [ "$any" = 1 ] && s=$(echo "$s" | grep -v -E '^0\.0\.0\.0:' || true)
   [ -n "$s" ] && bad="$bad $s"
   sleep 0.1
 done
-wait $PING || { echo "FAIL: meshsense-ping failed: $(tail -n 3 "${TMPDIR:-/tmp}/$NS.err")"; exit 1; }
+wait $PING || { echo "FAIL: the participants failed: $(tail -n 3 "${TMPDIR:-/tmp}/$NS.err")"; exit 1; }
 out=$(ip netns exec "$A" nft list chain inet probe out | grep -oE 'packets [0-9]+' | awk '{print $2}')
 in=$(ip netns exec "$B" nft list chain inet probe in | grep -oE 'packets [0-9]+' | awk '{print $2}')
 echo "packets out of the veth: $out, arriving at the peer: $in, non-loopback sockets: ${bad:-none}"

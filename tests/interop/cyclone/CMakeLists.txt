@@ -28,3 +28,12 @@ target_compile_definitions(dds_interop_test PRIVATE
 add_subdirectory(appendable)
 add_dependencies(dds_interop_test
   meshsense-cyclone-peer meshsense-cyclone-peer-appendable meshsense-topic-probe)
+
+# The Cyclone participant, configured by loopback.xml next to a veth interface, sends nothing off
+# loopback (the same check as network.default_profile_stays_on_loopback for our own profile).
+add_test(NAME interop.cyclone_stays_on_loopback
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/loopback_only_test.sh
+          ${CMAKE_CURRENT_SOURCE_DIR}/exchange.sh)
+set_tests_properties(interop.cyclone_stays_on_loopback PROPERTIES
+  LABELS interop TIMEOUT 120
+  ENVIRONMENT "MESHSENSE_BIN_DIR=${MESHSENSE_BIN_DIR};MESHSENSE_LOOPBACK_ANY_BIND=1")
