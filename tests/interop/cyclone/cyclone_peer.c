@@ -4,21 +4,22 @@
  * "Joining from another DDS implementation").
  *
  *   --read     takes every topic type and checks every field against the known values; prints
- *              "<Type> intact" per type, exits 0 once all 13 arrived intact, 1 on a changed field or
- *              at the timeout. Per-node topics are read in partition "n*" and, beside it, by a
- *              reader in the default partition: what that reader got is printed at the end
+ *              "<Type> intact" per type, exits 0 once all 13 arrived intact, 1 on a changed field
+ * or at the timeout. Per-node topics are read in partition "n*" and, beside it, by a reader in the
+ * default partition: what that reader got is printed at the end
  *              ("default partition: N samples"), as the evidence that per-node data is partitioned.
  *   --write    writes the known samples every 20 ms until the timeout (per-node topics in partition
  *              "n<--node>"); with --xcdr2 the writers' data representation is XCDR2 instead of
- *              Cyclone's default XCDR1. Prints "<Type> matched" when a writer first matches a reader
- *              and "<Type> incompatible qos <policy>" when a reader is refused over a QoS policy.
- *              With --until-decided it stops (exit 0) once every writer has matched a reader or been
- *              refused by one over a policy other than the partition (a default-partition reader).
+ *              Cyclone's default XCDR1. Prints "<Type> matched" when a writer first matches a
+ * reader and "<Type> incompatible qos <policy>" when a reader is refused over a QoS policy. With
+ * --until-decided it stops (exit 0) once every writer has matched a reader or been refused by one
+ * over a policy other than the partition (a default-partition reader).
  *
  * The known values are those of tests/integration/sample_fill.h, written here again on purpose: the
  * point is that two implementations of the same IDL agree. Fields are compared through Cyclone's
  * own XCDR1 serializer (dds_stream_write): two samples of these types serialize to the same bytes
- * exactly when every field is equal (bounded strings are zero-filled, sequences carry their length).
+ * exactly when every field is equal (bounded strings are zero-filled, sequences carry their
+ * length).
  *
  * Network: --config names the Cyclone XML (loopback.xml: 127.0.0.1 only, no multicast, unicast
  * peers); it is handed to dds_create_domain, so no environment variable can widen it. */
@@ -113,8 +114,7 @@ static void fill_all(void) {
     plan_points[i].psi_rad = 0.1f * (float)i;
   }
   p->turn_rates = (dds_sequence_double){kPlanSteps, kPlanSteps, plan_rates, false};
-  p->predicted =
-      (dds_sequence_meshsense_msg_PlanPoint){kPlanSteps, kPlanSteps, plan_points, false};
+  p->predicted = (dds_sequence_meshsense_msg_PlanPoint){kPlanSteps, kPlanSteps, plan_points, false};
   p->utility = 3.25;
   p->planning_time_s = 0.012;
   p->evaluations = 5000;
@@ -168,8 +168,8 @@ static void fill_all(void) {
 
   heartbeat = (meshsense_msg_Heartbeat){2, 4000000000u, 1, 1.f, 2.f, 3.f, 1000, 7};
   link_status = (meshsense_msg_LinkStatus){2, 0, 9, 0.415, 30, 30, 461, -1};
-  link_model = (meshsense_msg_LinkModel){0,    10,   461, 195, 0.085, meshsense_msg_LINK_FITTED,
-                                         500, 0.05, -0.4};
+  link_model =
+      (meshsense_msg_LinkModel){0, 10, 461, 195, 0.085, meshsense_msg_LINK_FITTED, 500, 0.05, -0.4};
 
   health.node_id = 1;
   snprintf(health.service, sizeof health.service, "ingest");
@@ -189,15 +189,16 @@ static void fill_all(void) {
   delivery.node_id = 0;
   delivery.stamp_ns = 12;
   for (uint32_t v = 1; v <= kVehicles; ++v)
-    delivery_vehicles[v - 1] = (meshsense_msg_VehicleDelivery){v,      1000 * v, 990 * v,
-                                                               900 * v, 90 * v,   10 * v};
+    delivery_vehicles[v - 1] =
+        (meshsense_msg_VehicleDelivery){v, 1000 * v, 990 * v, 900 * v, 90 * v, 10 * v};
   delivery.vehicles =
       (dds_sequence_meshsense_msg_VehicleDelivery){kVehicles, kVehicles, delivery_vehicles, false};
 
   sim_clock = (meshsense_msg_SimClock){1700000000000000000LL, 1700000000000000777LL, 10.0, true};
 }
 
-/* ---- the topics: name, type, partition rule and QoS of deploy/qos/meshsense.xml --------------- */
+/* ---- the topics: name, type, partition rule and QoS of deploy/qos/meshsense.xml ---------------
+ */
 
 struct Topic {
   const char* name;
@@ -213,22 +214,18 @@ struct Topic {
   uint32_t default_samples;
 };
 
-#define TOPIC(type, sample, node, rel, tl, keep)                                        \
-  {.name = #type, .desc = &meshsense_msg_##type##_desc, .expected = &sample, .per_node = node, \
-   .reliable = rel, .transient_local = tl, .depth = keep}
+#define TOPIC(type, sample, node, rel, tl, keep)                                                \
+  {                                                                                             \
+    .name = #type, .desc = &meshsense_msg_##type##_desc, .expected = &sample, .per_node = node, \
+    .reliable = rel, .transient_local = tl, .depth = keep                                       \
+  }
 static struct Topic topics[kTopics] = {
-    TOPIC(VehicleState, vehicle_state, 1, 0, 0, 1),
-    TOPIC(Plan, plan, 1, 1, 1, 1),
-    TOPIC(RssiMeasurement, rssi, 1, 0, 0, 64),
-    TOPIC(BearingMeasurement, bearing, 1, 0, 0, 64),
-    TOPIC(BackfillRequest, backfill, 0, 1, 1, 1),
-    TOPIC(MeasurementBatch, batch, 1, 1, 0, 64),
-    TOPIC(TargetEstimate, estimate, 0, 1, 1, 1),
-    TOPIC(Heartbeat, heartbeat, 1, 0, 0, 1),
-    TOPIC(LinkStatus, link_status, 1, 1, 0, 1),
-    TOPIC(LinkModel, link_model, 0, 1, 1, 1),
-    TOPIC(ServiceHealth, health, 1, 0, 0, 1),
-    TOPIC(SimClock, sim_clock, 0, 0, 0, 1),
+    TOPIC(VehicleState, vehicle_state, 1, 0, 0, 1), TOPIC(Plan, plan, 1, 1, 1, 1),
+    TOPIC(RssiMeasurement, rssi, 1, 0, 0, 64),      TOPIC(BearingMeasurement, bearing, 1, 0, 0, 64),
+    TOPIC(BackfillRequest, backfill, 0, 1, 1, 1),   TOPIC(MeasurementBatch, batch, 1, 1, 0, 64),
+    TOPIC(TargetEstimate, estimate, 0, 1, 1, 1),    TOPIC(Heartbeat, heartbeat, 1, 0, 0, 1),
+    TOPIC(LinkStatus, link_status, 1, 1, 0, 1),     TOPIC(LinkModel, link_model, 0, 1, 1, 1),
+    TOPIC(ServiceHealth, health, 1, 0, 0, 1),       TOPIC(SimClock, sim_clock, 0, 0, 0, 1),
     TOPIC(DeliveryReport, delivery, 1, 0, 0, 1),
 };
 #undef TOPIC
@@ -239,8 +236,8 @@ static dds_qos_t* endpoint_qos(const struct Topic* t, int xcdr2) {
     dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
   else
     dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
-  dds_qset_durability(q, t->transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL
-                                            : DDS_DURABILITY_VOLATILE);
+  dds_qset_durability(
+      q, t->transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, t->depth);
   if (xcdr2) {
     const dds_data_representation_id_t r[1] = {DDS_DATA_REPRESENTATION_XCDR2};
@@ -337,16 +334,26 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const char* a = argv[i];
     const char* v = i + 1 < argc ? argv[i + 1] : NULL;
-    if (!strcmp(a, "--read")) read_mode = 1;
-    else if (!strcmp(a, "--write")) write_mode = 1;
-    else if (!strcmp(a, "--xcdr2")) xcdr2 = 1;
-    else if (!strcmp(a, "--until-decided")) until_decided = 1;
-    else if (!strcmp(a, "--suffix") && v) suffix = argv[++i];
-    else if (!strcmp(a, "--config") && v) config = argv[++i];
-    else if (!strcmp(a, "--timeout") && v) timeout = atof(argv[++i]);
-    else if (!strcmp(a, "--node") && v) node = (unsigned)atoi(argv[++i]);
-    else if (!strcmp(a, "--domain") && v) domain = (unsigned)atoi(argv[++i]);
-    else return usage();
+    if (!strcmp(a, "--read"))
+      read_mode = 1;
+    else if (!strcmp(a, "--write"))
+      write_mode = 1;
+    else if (!strcmp(a, "--xcdr2"))
+      xcdr2 = 1;
+    else if (!strcmp(a, "--until-decided"))
+      until_decided = 1;
+    else if (!strcmp(a, "--suffix") && v)
+      suffix = argv[++i];
+    else if (!strcmp(a, "--config") && v)
+      config = argv[++i];
+    else if (!strcmp(a, "--timeout") && v)
+      timeout = atof(argv[++i]);
+    else if (!strcmp(a, "--node") && v)
+      node = (unsigned)atoi(argv[++i]);
+    else if (!strcmp(a, "--domain") && v)
+      domain = (unsigned)atoi(argv[++i]);
+    else
+      return usage();
   }
   if (read_mode == write_mode || !config) return usage();
   signal(SIGTERM, on_signal);
