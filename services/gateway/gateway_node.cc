@@ -227,7 +227,20 @@ void GatewayNode::OnCommandTick() {
     }
     counters = link_->Counters();
   }
-  for (const auto& [name, value] : counters) s_.health().Set(name, value);
+  for (const auto& [name, value] : counters) {
+    s_.health().Set(name, value);
+    // Datagrams from someone other than the autopilot are ignored by the link; say so in the log.
+    if (name == "mav_udp_rejected" && value > udp_rejected_logged_) {
+      udp_log_.Warn(name, std::to_string(value - udp_rejected_logged_) +
+                              " UDP datagram(s) from a sender other than the autopilot ignored "
+                              "(no valid frame from its system and component)");
+      udp_rejected_logged_ = value;
+    }
+    if (name == "mav_udp_peer_changes" && value > udp_peer_changes_logged_) {
+      spdlog::info("autopilot UDP address learnt from its frames (change {})", value);
+      udp_peer_changes_logged_ = value;
+    }
+  }
 }
 
 }  // namespace meshsense::gateway

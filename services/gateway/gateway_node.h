@@ -12,6 +12,7 @@
 #include "common/dds/endpoint.h"
 #include "common/dds/loop.h"
 #include "common/service/service.h"
+#include "common/util/log.h"
 #include "services/gateway/gateway_core.h"
 
 namespace meshsense::gateway {
@@ -59,6 +60,8 @@ class GatewayNode final : public Node {
 
   std::mutex link_mutex_;  // the link: I/O thread reads, loop thread writes and reconnects
   std::unique_ptr<autopilot::AutopilotLink> link_;
+  uint64_t udp_rejected_logged_ = 0, udp_peer_changes_logged_ = 0;  // loop thread only
+  LogLimiter udp_log_;
   int64_t last_connect_attempt_ns_ = 0;
   bool announced_connected_ = false;
 
