@@ -20,6 +20,7 @@ MESHSENSE_PACKAGES=(
   nodejs npm                                         # independent MAVLink implementation for interop tests
   libcpp-httplib-dev                                 # meshsense-console's HTTP server (server-sent events)
   chromium chromium-driver python3-selenium          # the console's test in a real (headless) browser
+  cyclonedds-dev cyclonedds-tools                    # an outside DDS implementation and its idlc (DDS interop tests)
 )
 
 log() { echo "[meshsense] $*" >&2; }
