@@ -32,6 +32,13 @@ struct EndpointOptions {
     o.topic = std::move(name);
     return o;
   }
+  /// A writer speaking for node `node` (its partition "n<node>"): a test rig or tool standing in
+  /// for that node's service.
+  static EndpointOptions AsNode(uint32_t node) {
+    EndpointOptions o;
+    o.partition = NodePartition(node);
+    return o;
+  }
 };
 
 /// Fast DDS's default resource limits allow 10 instances per endpoint: a keyed topic with more
@@ -97,7 +104,7 @@ class Reader {
  public:
   using SampleInfo = eprosima::fastdds::dds::SampleInfo;
 
-  explicit Reader(Participant& p, const EndpointOptions& o = {}) {
+  explicit Reader(Participant& p, const EndpointOptions& o = {}) : participant_(&p) {
     const std::string topic_name = o.topic.empty() ? TopicTraits<T>::kName : o.topic;
     const std::string profile = o.profile.empty() ? TopicTraits<T>::kName : o.profile;
     auto* topic = p.topic(topic_name, new typename TopicTraits<T>::PubSubType());
@@ -151,6 +158,11 @@ class Reader {
     }
     return n;
   }
+  /// The node the sample's writer speaks for (Participant::WriterNode): per-vehicle topics bind
+  /// the payload's vehicle id to it.
+  uint32_t WriterNode(const SampleInfo& info) const {
+    return participant_->WriterNode(info.sample_identity.writer_guid());
+  }
   /// Triggers while data is available (for a WaitSet / Loop).
   eprosima::fastdds::dds::Condition& data_condition() { return reader_->get_statuscondition(); }
 
@@ -178,6 +190,7 @@ class Reader {
       if (callback) callback(*owner);
     }
   };
+  Participant* participant_;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   Listener listener_;

@@ -210,10 +210,57 @@ fdds::DomainParticipantQos MakeParticipantQos(const DdsOptions& o) {
   return qos;
 }
 
-Participant::Participant(const DdsOptions& options) : options_(options) {
+uint32_t PartitionNode(const std::string& partition) {
+  if (partition.size() < 2 || partition.size() > 11 || partition[0] != 'n') return kNoNode;
+  uint64_t id = 0;
+  for (size_t i = 1; i < partition.size(); ++i) {
+    if (partition[i] < '0' || partition[i] > '9') return kNoNode;
+    id = id * 10 + static_cast<uint64_t>(partition[i] - '0');
+  }
+  return id < kNoNode ? static_cast<uint32_t>(id) : kNoNode;
+}
+
+void Participant::Discovery::on_publisher_discovery(
+    fdds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
+  const auto guid = info.info.guid();
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (info.status == Status::REMOVED_WRITER) {
+      writer_node.erase(guid);
+    } else {
+      uint32_t node = kNoNode;
+      int nodes = 0;
+      for (const std::string& name : info.info.m_qos.m_partition.getNames()) {
+        const uint32_t n = PartitionNode(name);
+        if (n != kNoNode && (nodes == 0 || n != node)) {
+          node = n;
+          ++nodes;
+        }
+      }
+      writer_node[guid] = nodes == 1 ? node : kNoNode;
+    }
+  }
+  changed.notify_all();
+}
+
+uint32_t Participant::WriterNode(const eprosima::fastrtps::rtps::GUID_t& writer,
+                                 double wait_s) const {
+  if (writer.guidPrefix == participant_->guid().guidPrefix) return options_.node_id;
+  std::unique_lock<std::mutex> lock(discovery_->mutex);
+  auto found = [&] { return discovery_->writer_node.count(writer) > 0; };
+  if (!found() && wait_s > 0)
+    discovery_->changed.wait_for(lock, std::chrono::duration<double>(wait_s), found);
+  auto it = discovery_->writer_node.find(writer);
+  return it == discovery_->writer_node.end() ? kNoNode : it->second;
+}
+
+Participant::Participant(const DdsOptions& options)
+    : options_(options), discovery_(std::make_unique<Discovery>()) {
   auto qos = MakeParticipantQos(options_);
-  participant_ =
-      fdds::DomainParticipantFactory::get_instance()->create_participant(options_.domain_id, qos);
+  // The listener only hears discovery (no status): readers' and writers' events stay theirs.
+  participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(
+      options_.domain_id, qos, discovery_.get(), fdds::StatusMask::none());
   if (!participant_)
     throw std::runtime_error("cannot create the DDS participant on domain " +
                              std::to_string(options_.domain_id) +
@@ -222,6 +269,7 @@ Participant::Participant(const DdsOptions& options) : options_(options) {
 
 Participant::~Participant() {
   if (!participant_) return;
+  participant_->set_listener(nullptr);
   participant_->delete_contained_entities();
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }

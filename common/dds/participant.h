@@ -8,6 +8,7 @@
 /// (shared memory + UDPv4 on loopback, unicast discovery); a config may name other interfaces and
 /// peers (a mesh interface, an emulated mission's namespace) or a Discovery Server.
 
+#include <condition_variable>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -16,6 +17,7 @@
 #include <vector>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
@@ -65,6 +67,12 @@ std::string DefaultProfilesFile();
 /// Loads a Fast DDS XML profiles file once per process; throws std::runtime_error when it fails.
 void LoadProfiles(const std::string& file);
 
+/// No node: a writer not (yet) discovered, or one outside every node partition.
+inline constexpr uint32_t kNoNode = 0xFFFFFFFFu;
+
+/// The node a partition name speaks for: "n<id>" -> id, anything else kNoNode.
+uint32_t PartitionNode(const std::string& partition);
+
 class Participant {
  public:
   /// Creates and enables the participant; throws std::runtime_error with a clear message.
@@ -80,12 +88,29 @@ class Participant {
   eprosima::fastdds::dds::Publisher* publisher(const std::string& partition = "");
   eprosima::fastdds::dds::Subscriber* subscriber(const std::string& partition = "");
 
+  /// The node the writer of a sample speaks for (SampleInfo::sample_identity.writer_guid()): this
+  /// participant's own node for its own writers, else the node of the one "n<id>" partition the
+  /// remote writer was discovered in (kNoNode when it has none, or several). With DDS Security the
+  /// signed permissions let node n publish per-node topics only in "n<n>", so this is the
+  /// certificate's node. A writer whose data raced ahead of its discovery callback is waited for
+  /// up to `wait_s`.
+  uint32_t WriterNode(const eprosima::fastrtps::rtps::GUID_t& writer, double wait_s = 0.05) const;
+
   /// Registers the type (once) and returns the topic of that name (created once).
   eprosima::fastdds::dds::Topic* topic(const std::string& name,
                                        eprosima::fastdds::dds::TopicDataType* type_prototype);
 
  private:
+  struct Discovery : eprosima::fastdds::dds::DomainParticipantListener {
+    void on_publisher_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override;
+    mutable std::mutex mutex;
+    std::condition_variable changed;
+    std::map<eprosima::fastrtps::rtps::GUID_t, uint32_t> writer_node;
+  };
+
   DdsOptions options_;
+  std::unique_ptr<Discovery> discovery_;  // outlives participant_
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   std::mutex mutex_;
   std::map<std::string, eprosima::fastdds::dds::Publisher*> publishers_;

@@ -23,6 +23,8 @@ namespace meshsense::dds {
 /// and their readers read every "n*" partition, so DDS Security permissions can let node n publish
 /// only in its own partition (ARCHITECTURE.md: an aircraft's certificate publishes only its own
 /// vehicle's data). The other topics live in the default partition and are restricted by name.
+/// BackfillRequest is per-node too although only the ground station writes it: in "n0", so an
+/// aircraft's ingest can tell (Reader::WriterNode) that a request really comes from node 0.
 template <class T>
 struct TopicTraits;
 
@@ -43,7 +45,7 @@ MESHSENSE_TOPIC(Heartbeat, true);
 MESHSENSE_TOPIC(LinkStatus, true);
 MESHSENSE_TOPIC(ServiceHealth, true);
 MESHSENSE_TOPIC(DeliveryReport, true);
-MESHSENSE_TOPIC(BackfillRequest, false);
+MESHSENSE_TOPIC(BackfillRequest, true);
 MESHSENSE_TOPIC(TargetEstimate, false);
 MESHSENSE_TOPIC(LinkModel, false);
 MESHSENSE_TOPIC(SimClock, false);

@@ -42,6 +42,13 @@ Service::Service(const ServiceSpec& spec, Config config, uint32_t node_id, std::
   for (const char* s : kServiceSections)
     if (spec_.name != s) config_.Skip(s);
   health_period_s_ = config_.GetInRange<double>("health_period_s", 1.0, 0.05, 60.0);
+  check_identity_ = config_.Get<bool>("check_identity", true);
+  for (int64_t v : config_.GetList<int64_t>("vehicles", {})) {
+    if (v < 1 || v > limits_.max_vehicle_id)
+      config_.Fail("vehicles",
+                   "vehicle ids must be in [1, " + std::to_string(limits_.max_vehicle_id) + "]");
+    limits_.vehicles.push_back(static_cast<uint32_t>(v));
+  }
   const std::string clock = config_.GetChoice("clock", "system", {"system", "sim"});
   auto dds_options = dds::DdsOptions::FromConfig(config_.Section("dds"));
   dds_options.name = "meshsense-" + spec_.name + "-" + std::to_string(node_id_);
@@ -64,6 +71,16 @@ Service::~Service() {
 dds::Participant& Service::participant() {
   if (!participant_) throw std::logic_error("service " + spec_.name + " has no DDS participant");
   return *participant_;
+}
+
+bool Service::Entitled(uint32_t writer_node, uint32_t entitled, const char* topic) {
+  if (!check_identity_ || writer_node == entitled) return true;
+  health_.Reject("rejected_foreign",
+                 std::string(topic) + " for node " + std::to_string(entitled) + " from a writer " +
+                     (writer_node == dds::kNoNode ? std::string("of no known node")
+                                                  : "of node " + std::to_string(writer_node)) +
+                     ": dropped");
+  return false;
 }
 
 bool Service::WaitForClock(double timeout_s) {

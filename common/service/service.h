@@ -27,6 +27,7 @@
 #include "common/service/health.h"
 #include "common/util/clock.h"
 #include "common/util/config.h"
+#include "common/validate/validate.h"
 
 namespace meshsense {
 
@@ -62,6 +63,17 @@ class Service {
   dds::Participant& participant();
   const Clock& clock() const { return *clock_; }
   Health& health() { return health_; }
+  /// What a DDS input may hold (common/validate): the mission's vehicle ids come from the
+  /// top-level `vehicles:` list (empty: any id 1..254).
+  const validate::Limits& limits() const { return limits_; }
+  /// Identity bound to payload (docs/topics.md, "Who may publish what"): true when a sample's
+  /// writer (dds::Reader::WriterNode) speaks for node `entitled` (the vehicle id of a per-vehicle
+  /// sample, a heartbeat's node id, 0 for the ground station's requests); otherwise counts
+  /// `rejected_foreign`, logs (rate-limited) and returns false. `check_identity: false` at the top
+  /// of the config turns the check off (counted nowhere then).
+  bool Entitled(uint32_t writer_node, uint32_t entitled, const char* topic);
+  /// The clock's time for validating a sample's stamp (0 while a simulated clock is not valid).
+  int64_t ValidationNowNs() const { return clock_->Valid() ? clock_->NowNs() : 0; }
   dds::Loop& loop() { return loop_; }
 
   /// Blocks (on the loop) until the clock is valid or the service is stopping; false if stopping
@@ -84,6 +96,8 @@ class Service {
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<Clock> clock_;
   Health health_;
+  validate::Limits limits_;
+  bool check_identity_ = true;
   dds::Loop loop_;
   std::thread health_thread_;
   std::atomic<bool> health_stop_{false};

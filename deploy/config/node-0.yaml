@@ -5,6 +5,7 @@
 node_id: 0
 clock: system
 log_level: info
+vehicles: [1, 2, 3]             # the mission's aircraft (docs/topics.md, "Validation")
 dds:
   domain_id: 10
   shm: false                      # the mesh is the only way between nodes

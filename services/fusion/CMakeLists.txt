@@ -2,7 +2,7 @@
 # in-process); the executable wires it to DDS.
 meshsense_library(fusion_core
   SOURCES fusion_core.cc seq_set.cc batch_worker.cc
-  PUBLIC_DEPS meshsense::estimation meshsense::io meshsense::service meshsense::msg)
+  PUBLIC_DEPS meshsense::estimation meshsense::io meshsense::service meshsense::msg meshsense::validate)
 
 meshsense_executable(meshsense-fusion
   SOURCES fusion_main.cc

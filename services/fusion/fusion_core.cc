@@ -54,9 +54,17 @@ FusionCore::FusionCore(const FusionOptions& options, Health& health)
       lost_at_source_(health.Counter("lost_at_source")),
       ukf_failures_(health.Counter("ukf_failures")) {
   known_vehicles_.insert(options_.vehicles.begin(), options_.vehicles.end());
+  limits_.vehicles = options_.vehicles;
+  limits_.max_vehicle_id = options_.max_vehicle_id;
+  limits_.max_future_s = options_.max_future_s;
+  limits_.max_abs_xy_m = options_.max_abs_xy_m;
+  limits_.min_z_m = options_.min_z_m;
+  limits_.max_z_m = options_.max_z_m;
+  limits_.min_rssi_dbm = options_.min_rssi_dbm;
+  limits_.max_rssi_dbm = options_.max_rssi_dbm;
   known_emitters_.insert(options_.emitters.begin(), options_.emitters.end());
-  for (const char* c : {"unknown_vehicle", "unknown_emitter", "bad_seq", "bad_rssi", "bad_stamp",
-                        "bad_pose", "too_many_emitters"})
+  for (const char* c :
+       {"unknown_emitter", "bad_seq", "bad_rssi", "bad_stamp", "bad_pose", "too_many_emitters"})
     health.Counter(c);
   io::JournalOptions jo = options_.journal;
   jo.kind = io::kFusionJournal;
@@ -109,25 +117,11 @@ io::SampleStatus FusionCore::Classify(uint32_t, const msg::RssiSample& s, Source
     *reject = "unknown_emitter";
     return SampleStatus::kRejected;
   }
-  const double rssi = s.rssi_dbm();
-  if (!std::isfinite(rssi) || rssi < options_.min_rssi_dbm || rssi > options_.max_rssi_dbm) {
-    *reject = "bad_rssi";
-    return SampleStatus::kRejected;
-  }
-  if (s.stamp_ns() <= 0 ||
-      s.stamp_ns() > now_ns + static_cast<int64_t>(options_.max_future_s * 1e9)) {
-    *reject = "bad_stamp";
+  if (const char* bad = validate::CheckSample(s, limits_, now_ns)) {
+    *reject = bad;
     return SampleStatus::kRejected;
   }
   if (!(s.flags() & kFlagPoseValid)) return SampleStatus::kNoPose;
-  const auto& p = s.pose();
-  if (!std::isfinite(p.x_m()) || !std::isfinite(p.y_m()) || !std::isfinite(p.z_m()) ||
-      !std::isfinite(p.psi_rad()) || std::abs(p.x_m()) > options_.max_abs_xy_m ||
-      std::abs(p.y_m()) > options_.max_abs_xy_m || p.z_m() < options_.min_z_m ||
-      p.z_m() > options_.max_z_m) {
-    *reject = "bad_pose";
-    return SampleStatus::kRejected;
-  }
   auto it = emitters_.find(s.emitter_id());
   if (it == emitters_.end() && emitters_.size() >= options_.max_emitters) {
     *reject = "too_many_emitters";
@@ -141,10 +135,33 @@ io::SampleStatus FusionCore::Classify(uint32_t, const msg::RssiSample& s, Source
   return SampleStatus::kFused;
 }
 
+template <class T>
+bool FusionCore::Admit(const T& m, int64_t now_ns) {
+  const validate::Problem p = validate::Check(m, limits_, now_ns);
+  if (p) health_.Reject(p.counter, p.detail + ": dropped");
+  return !p;
+}
+
+void FusionCore::OnMeasurement(const msg::RssiMeasurement& m, int64_t now_ns, int64_t steady_ns) {
+  if (Admit(m, now_ns)) Add(m.vehicle_id(), m.sample(), Source::kLive, now_ns, steady_ns);
+}
+
+void FusionCore::OnBatch(const msg::MeasurementBatch& b, int64_t now_ns, int64_t steady_ns) {
+  if (!Admit(b, now_ns)) return;
+  for (const auto& sample : b.samples())
+    Add(b.vehicle_id(), sample, Source::kBackfill, now_ns, steady_ns);
+  OnBatchChunk(b.vehicle_id(), b.request_id(), b.last(), steady_ns);
+}
+
+void FusionCore::OnHeartbeat(const msg::Heartbeat& h, int64_t now_ns, int64_t steady_ns) {
+  // An aircraft's node id is its vehicle id (ARCHITECTURE.md): its heartbeat says the link is up.
+  if (Admit(h, now_ns) && h.node_id() != options_.node_id) OnVehicleHeard(h.node_id(), steady_ns);
+}
+
 void FusionCore::Add(uint32_t vehicle, const msg::RssiSample& s, Source source, int64_t now_ns,
                      int64_t steady_ns) {
-  if (!KnownVehicle(vehicle)) {
-    health_.Reject("unknown_vehicle",
+  if (!KnownVehicle(vehicle)) {  // OnMeasurement / OnBatch checked; this guards direct callers
+    health_.Reject("rejected_measurement_vehicle",
                    "dropped a measurement of unknown vehicle " + std::to_string(vehicle));
     return;
   }

@@ -21,8 +21,10 @@
 #include "common/io/journal.h"
 #include "common/io/sample_record.h"
 #include "common/service/health.h"
+#include "common/validate/validate.h"
 #include "meshsense/msg/estimate.h"
 #include "meshsense/msg/measurement.h"
+#include "meshsense/msg/mesh.h"
 #include "services/fusion/seq_set.h"
 
 namespace meshsense::fusion {
@@ -89,6 +91,13 @@ class FusionCore {
   /// Opens the journal (throws std::runtime_error) and replays it.
   FusionCore(const FusionOptions& options, Health& health);
   ~FusionCore();
+
+  /// The topics' samples: validated (common/validate; a bad one is counted as
+  /// rejected_<type>_<reason> and dropped), then Add / OnBatchChunk / OnVehicleHeard. `now_ns` is
+  /// the clock (0 while a simulated clock is not valid), `steady_ns` steady time.
+  void OnMeasurement(const msg::RssiMeasurement& m, int64_t now_ns, int64_t steady_ns);
+  void OnBatch(const msg::MeasurementBatch& b, int64_t now_ns, int64_t steady_ns);
+  void OnHeartbeat(const msg::Heartbeat& h, int64_t now_ns, int64_t steady_ns);
 
   /// One measurement of `vehicle` (live or from a backfill answer) at clock time `now_ns` and
   /// steady time `steady_ns`. Journalled (queued) before it is fused.
@@ -176,9 +185,12 @@ class FusionCore {
   void Apply(const io::SampleRecord& r, int64_t steady_ns);
   Emitter* FindOrCreateEmitter(uint32_t id);
   bool KnownVehicle(uint32_t id) const;
+  template <class T>
+  bool Admit(const T& m, int64_t now_ns);
   bool KnownEmitter(uint32_t id) const;
 
   FusionOptions options_;
+  validate::Limits limits_;
   Health& health_;
   std::unique_ptr<io::Journal> journal_;
   std::map<uint32_t, Vehicle> vehicles_;

@@ -55,6 +55,7 @@ NodeOptions ReadOptions(Service& s) {
   o.node_id = s.node_id();
   o.emitters = Ids(c, "emitters");
   o.vehicles = Ids(c, "vehicles");
+  if (o.vehicles.empty()) o.vehicles = s.limits().vehicles;  // the mission's top-level list
   o.max_emitter_id = c.GetInRange<uint32_t>("max_emitter_id", 65535, 0, 0x7fffffff);
   o.max_vehicle_id = c.GetInRange<uint32_t>("max_vehicle_id", 254, 1, 1000000);
   o.max_emitters = c.GetInRange<uint32_t>("max_emitters", 256, 1, 100000);
@@ -142,9 +143,9 @@ class FusionNode final : public Node {
     s.loop().Watch(rssi_reader_->data_condition(), [this] { OnLive(); });
     s.loop().Watch(batch_reader_->data_condition(), [this] { OnBackfill(); });
     s.loop().OnNotify(results_ready_, [this] { OnBatchResults(); });
-    // An aircraft's node id is its vehicle id (ARCHITECTURE.md): its heartbeat says the link is up.
-    s.loop().OnData(*heartbeat_reader_, [this](const msg::Heartbeat& h, const auto&) {
-      if (h.node_id() != options_.core.node_id) core_->OnVehicleHeard(h.node_id(), SteadyNowNs());
+    s.loop().OnData(*heartbeat_reader_, [this](const msg::Heartbeat& h, const auto& info) {
+      if (s_.Entitled(heartbeat_reader_->WriterNode(info), h.node_id(), "Heartbeat"))
+        core_->OnHeartbeat(h, s_.clock().NowNs(), SteadyNowNs());
     });
     // Trailing edge of the per-emitter rate limit (with no limit, estimates go out as input is
     // drained and nothing is ever held back).
@@ -170,8 +171,9 @@ class FusionNode final : public Node {
   void OnLive() {
     const int64_t now = s_.clock().NowNs(), steady = SteadyNowNs();
     rssi_reader_->TakeAll(
-        [&](const msg::RssiMeasurement& m, const auto&) {
-          core_->Add(m.vehicle_id(), m.sample(), Source::kLive, now, steady);
+        [&](const msg::RssiMeasurement& m, const auto& info) {
+          if (s_.Entitled(rssi_reader_->WriterNode(info), m.vehicle_id(), "RssiMeasurement"))
+            core_->OnMeasurement(m, now, steady);
         },
         options_.max_take);
     core_->FlushIfAbove(kFlushBytes);
@@ -181,10 +183,11 @@ class FusionNode final : public Node {
   void OnBackfill() {
     const int64_t now = s_.clock().NowNs(), steady = SteadyNowNs();
     batch_reader_->TakeAll(
-        [&](const msg::MeasurementBatch& b, const auto&) {
-          for (const auto& sample : b.samples())
-            core_->Add(b.vehicle_id(), sample, Source::kBackfill, now, steady);
-          core_->OnBatchChunk(b.vehicle_id(), b.request_id(), b.last(), steady);
+        [&](const msg::MeasurementBatch& b, const auto& info) {
+          // A foreign batch could fill vehicle n's seqs with junk that its real ones then
+          // duplicate: only aircraft n answers for n.
+          if (s_.Entitled(batch_reader_->WriterNode(info), b.vehicle_id(), "MeasurementBatch"))
+            core_->OnBatch(b, now, steady);
         },
         options_.max_take / 24 + 1);
     core_->FlushIfAbove(kFlushBytes);

@@ -63,6 +63,16 @@ uint32_t GatewayCore::flying_epoch() const {
 }
 
 void GatewayCore::OnPlan(const msg::Plan& plan, int64_t now_ns) {
+  if (const validate::Problem bad = validate::Check(plan, p_.limits, now_ns)) {
+    if (plan.vehicle_id() == p_.vehicle_id) {
+      health_.Counter("plans_rejected")++;
+      uint64_t refused = 0;
+      for (double u : plan.turn_rates()) refused += ValidTurnRate(u) ? 0 : 1;
+      health_.Counter("setpoints_rejected") += refused;
+    }
+    health_.Reject(bad.counter, bad.detail + ": dropped");
+    return;
+  }
   if (plan.vehicle_id() != p_.vehicle_id) return;
   auto same = [&](const std::optional<msg::Plan>& o) {
     return o && o->epoch() == plan.epoch() && o->start_ns() == plan.start_ns();

@@ -21,6 +21,7 @@
 #include "common/autopilot/autopilot_link.h"
 #include "common/models/unicycle.h"
 #include "common/service/health.h"
+#include "common/validate/validate.h"
 #include "meshsense/msg/vehicle.h"
 
 namespace meshsense::gateway {
@@ -41,6 +42,7 @@ struct GatewayParams {
   int command_attempts = 10;         ///< then give up (the autopilot's own failsafe still applies)
   double telemetry_timeout_s = 1.0;  ///< airspeed older than this: use the airframe's v0
   double limit_tolerance = 1e-6;     ///< relative slack on omega_max
+  validate::Limits limits;           ///< every Plan sample passes validate::Check first
 
   /// Empty when horizon > staleness > autopilot timeout > command period; otherwise the name of
   /// the first setting that breaks the order, and *why says how.
@@ -62,7 +64,7 @@ class GatewayCore {
   /// not valid yet).
   GatewayCore(const GatewayParams& params, Health& health, int64_t now_ns);
 
-  /// A Plan sample (of any vehicle; others are ignored).
+  /// A Plan sample (of any vehicle: each is validated and counted, others' are then ignored).
   void OnPlan(const msg::Plan& plan, int64_t now_ns);
   void OnEvent(const autopilot::ApEvent& event, int64_t now_ns);
   /// Every command period.

@@ -22,6 +22,11 @@ uint32_t ParseCanWord(const Config& c, const std::string& key, const std::string
   }
 }
 
+GatewayConfig WithLimits(GatewayConfig c, const validate::Limits& limits) {
+  c.params.limits = limits;
+  return c;
+}
+
 }  // namespace
 
 GatewayConfig GatewayConfig::FromConfig(const Config& g, uint32_t node_id) {
@@ -107,7 +112,7 @@ std::unique_ptr<autopilot::AutopilotLink> MakeLink(const GatewayConfig& c) {
 
 GatewayNode::GatewayNode(Service& s)
     : s_(s),
-      config_(GatewayConfig::FromConfig(s.section(), s.node_id())),
+      config_(WithLimits(GatewayConfig::FromConfig(s.section(), s.node_id()), s.limits())),
       core_(config_.params, s.health(), s.clock().Valid() ? s.clock().NowNs() : 0),
       plans_(s.participant()),
       states_(s.participant()),
@@ -118,8 +123,12 @@ GatewayNode::GatewayNode(Service& s)
   Connect(false);
   io_ = std::thread([this] { IoThread(); });
 
-  s.loop().OnData(plans_, [this](const msg::Plan& plan, const auto&) {
+  s.loop().OnData(plans_, [this](const msg::Plan& plan, const auto& info) {
+    // Only aircraft n's planner may fly aircraft n (a Plan is transient local: a foreign one would
+    // also be replayed after every restart).
+    if (!s_.Entitled(plans_.WriterNode(info), plan.vehicle_id(), "Plan")) return;
     if (!s_.clock().Valid()) {  // no SimClock yet: judge it at the first tick
+      if (early_plans_.size() >= kMaxEarlyPlans) early_plans_.erase(early_plans_.begin());
       early_plans_.push_back(plan);
       return;
     }

@@ -55,7 +55,8 @@ class GatewayNode final : public Node {
   dds::Reader<msg::Plan> plans_;
   dds::Writer<msg::VehicleState> states_;
   dds::Notifier notifier_;
-  std::vector<msg::Plan> early_plans_;  // arrived before the clock was valid
+  static constexpr size_t kMaxEarlyPlans = 16;
+  std::vector<msg::Plan> early_plans_;  // arrived before the clock was valid (the newest 16)
 
   std::mutex link_mutex_;  // the link: I/O thread reads, loop thread writes and reconnects
   std::unique_ptr<autopilot::AutopilotLink> link_;

@@ -2,7 +2,7 @@
 # executable wires it to the serial port and to DDS.
 meshsense_library(ingest_core
   SOURCES ingest_core.cc pose_buffer.cc
-  PUBLIC_DEPS meshsense::receiver meshsense::io meshsense::service meshsense::msg)
+  PUBLIC_DEPS meshsense::receiver meshsense::io meshsense::service meshsense::msg meshsense::validate)
 
 meshsense_executable(meshsense-ingest
   SOURCES ingest_main.cc

@@ -130,7 +130,11 @@ void IngestCore::Sync() {
   journal_->Sync();
 }
 
-void IngestCore::OnVehicleState(const msg::VehicleState& s) {
+void IngestCore::OnVehicleState(const msg::VehicleState& s, int64_t now_ns) {
+  if (const validate::Problem bad = validate::Check(s, options_.limits, now_ns)) {
+    health_.Reject(bad.counter, bad.detail + ": dropped");
+    return;
+  }
   if (s.vehicle_id() != options_.vehicle_id) return;
   PoseState p;
   p.stamp_ns = s.stamp_ns();
@@ -211,7 +215,11 @@ bool IngestCore::ReadSample(uint64_t seq, msg::RssiSample* out) const {
   return true;
 }
 
-void IngestCore::OnBackfillRequest(const msg::BackfillRequest& r) {
+void IngestCore::OnBackfillRequest(const msg::BackfillRequest& r, int64_t now_ns) {
+  if (const validate::Problem bad = validate::Check(r, options_.limits, now_ns)) {
+    health_.Reject(bad.counter, bad.detail + ": dropped");
+    return;
+  }
   if (r.vehicle_id() != options_.vehicle_id) return;
   // The same request delivered again (a writer re-matching): nothing new to answer.
   if (any_request_ && r.request_id() == last_request_id_ && r.stamp_ns() == last_request_stamp_)

@@ -14,6 +14,7 @@
 #include "common/io/journal.h"
 #include "common/receiver/line.h"
 #include "common/service/health.h"
+#include "common/validate/validate.h"
 #include "meshsense/msg/measurement.h"
 #include "meshsense/msg/vehicle.h"
 #include "services/ingest/pose_buffer.h"
@@ -37,6 +38,7 @@ struct IngestOptions {
   io::JournalOptions journal;  ///< path, sync interval (kind is set by the core)
   double backfill_rate_hz = 1000;  ///< backfill samples per second (token bucket)
   double backfill_burst_s = 0.05;  ///< bucket depth [s of the rate], at least one chunk
+  validate::Limits limits;         ///< every VehicleState and BackfillRequest is checked first
 };
 
 class IngestCore {
@@ -46,8 +48,9 @@ class IngestCore {
   IngestCore(const IngestOptions& options, Health& health);
   ~IngestCore();
 
-  /// Pose history of this vehicle (other vehicles' states are ignored).
-  void OnVehicleState(const msg::VehicleState& s);
+  /// Pose history of this vehicle (other vehicles' states are ignored). Every sample is validated
+  /// first (common/validate) against the clock's `now_ns` (0: stamps not judged).
+  void OnVehicleState(const msg::VehicleState& s, int64_t now_ns = 0);
   /// Frames, parses and journals the bytes of one read that completed at `arrival_ns`; fills
   /// `out` (cleared first) with the measurements to publish, already written to the journal.
   void OnBytes(const char* data, size_t n, int64_t arrival_ns,
@@ -55,8 +58,9 @@ class IngestCore {
   /// The device went away: a partial line is dropped (and counted).
   void OnDeviceLost();
 
-  /// Starts answering a request for this vehicle (superseding the previous answer).
-  void OnBackfillRequest(const msg::BackfillRequest& r);
+  /// Starts answering a request for this vehicle (superseding the previous answer), once it
+  /// passed validation (a bad one is counted and dropped; the previous answer goes on).
+  void OnBackfillRequest(const msg::BackfillRequest& r, int64_t now_ns = 0);
   /// The next chunk of the current answer if the budget allows at steady time `now_ns`.
   bool NextBackfillChunk(int64_t now_ns, int64_t stamp_ns, msg::MeasurementBatch* out);
   bool backfill_active() const { return answer_.active; }

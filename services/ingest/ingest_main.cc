@@ -55,6 +55,7 @@ IngestOptions ReadOptions(Service& s) {
     o.journal.path = io::DefaultDataDir() + "/ingest-" + std::to_string(o.vehicle_id) + ".journal";
   o.journal.sync_interval_s = c.GetInRange<double>("journal_sync_interval_s", 0.2, 0.0, 60.0);
   o.backfill_rate_hz = c.GetInRange<double>("backfill_rate_hz", 1000.0, 1.0, 1e6);
+  o.limits = s.limits();
   return o;
 }
 
@@ -83,13 +84,16 @@ class IngestNode final : public Node {
     s.health().Counter("device_lost");
     s.health().Counter("device_open_failed");
 
-    s.loop().OnData(*vehicle_reader_, [this](const msg::VehicleState& v, const auto&) {
+    s.loop().OnData(*vehicle_reader_, [this](const msg::VehicleState& v, const auto& info) {
+      if (!s_.Entitled(vehicle_reader_->WriterNode(info), v.vehicle_id(), "VehicleState")) return;
       std::lock_guard<std::mutex> lock(core_mutex_);
-      core_->OnVehicleState(v);
+      core_->OnVehicleState(v, s_.ValidationNowNs());
     });
-    s.loop().OnData(*backfill_reader_, [this](const msg::BackfillRequest& r, const auto&) {
+    s.loop().OnData(*backfill_reader_, [this](const msg::BackfillRequest& r, const auto& info) {
+      // Only the ground station (node 0) asks for backfill.
+      if (!s_.Entitled(backfill_reader_->WriterNode(info), 0, "BackfillRequest")) return;
       std::lock_guard<std::mutex> lock(core_mutex_);
-      core_->OnBackfillRequest(r);
+      core_->OnBackfillRequest(r, s_.ValidationNowNs());
     });
     s.loop().Every(wall_, backfill_tick_s_, [this] { Backfill(); });
     s.loop().Every(wall_, 1.0, [this] {

@@ -36,8 +36,11 @@ LinkmonNode::LinkmonNode(Service& s)
       state_reader_(s.participant()),
       status_writer_(s.participant()) {
   const Config& c = s.section();
-  vehicle_id_ = c.Get<uint32_t>("vehicle_id", s.node_id());
-  static_position_ = Vec(c.GetList<double>("position", {0.0, 0.0, 2.0}), c, "position");
+  LinkmonOptions o;
+  o.node_id = s.node_id();
+  o.vehicle_id = c.Get<uint32_t>("vehicle_id", s.node_id());
+  o.static_position = Vec(c.GetList<double>("position", {0.0, 0.0, 2.0}), c, "position");
+  o.limits = s.limits();
   period_s_ = c.GetInRange<double>("period_s", 1.0, 0.05, 60.0);
   window_s_ = c.GetInRange<double>("window_s", 10.0, 1.0, 3600.0);
   const double status_period = c.GetInRange<double>("status_period_s", 1.0, 0.1, 60.0);
@@ -54,35 +57,32 @@ LinkmonNode::LinkmonNode(Service& s)
   for (const auto& m : c.Sections("batman.nodes"))
     batman_macs_[m.Require<std::string>("mac")] = m.Require<uint32_t>("node_id");
 
+  o.window_s = window_s_;
+  o.fit = fit_enabled_;
+  core_ = std::make_unique<LinkmonCore>(std::move(o), s.health());
   if (fit_enabled_) {
     model_writer_ = std::make_unique<dds::Writer<msg::LinkModel>>(s.participant());
     s.loop().Every(s.clock(), fit_period, [this] { Fit(); });
   }
-  s.loop().OnData(heartbeat_reader_,
-                  [this](const msg::Heartbeat& h, const auto&) { OnHeartbeat(h); });
-  s.loop().OnData(state_reader_, [this](const msg::VehicleState& v, const auto&) {
-    if (v.vehicle_id() != vehicle_id_ || !std::isfinite(v.x_m()) || !std::isfinite(v.y_m())) return;
-    state_position_ = Eigen::Vector3d(v.x_m(), v.y_m(), v.z_m());
-    have_state_ = true;
+  s.loop().OnData(heartbeat_reader_, [this](const msg::Heartbeat& h, const auto& info) {
+    if (h.node_id() == s_.node_id()) return;  // our own
+    if (s_.Entitled(heartbeat_reader_.WriterNode(info), h.node_id(), "Heartbeat"))
+      core_->OnHeartbeat(h, s_.ValidationNowNs());
+  });
+  s.loop().OnData(state_reader_, [this](const msg::VehicleState& v, const auto& info) {
+    if (s_.Entitled(state_reader_.WriterNode(info), v.vehicle_id(), "VehicleState"))
+      core_->OnVehicleState(v, s_.ValidationNowNs());
   });
   s.loop().Every(s.clock(), period_s_, [this] { SendHeartbeat(); });
   s.loop().Every(s.clock(), status_period, [this] { PublishStatus(); });
   if (std::filesystem::exists("/sys/class/net/" + batman_if_))
     s.loop().Every(s.clock(), batman_poll, [this] { PollBatman(); });
   s.health().Counter("heartbeats_sent");
-  s.health().Counter("heartbeats_received");
-  s.health().Counter("heartbeats_lost");
-}
-
-Eigen::Vector3d LinkmonNode::Position() const {
-  // Aircraft use their own VehicleState; the ground station (or an aircraft before telemetry) its
-  // configured position.
-  return have_state_ ? state_position_ : static_position_;
 }
 
 void LinkmonNode::SendHeartbeat() {
   if (!s_.clock().Valid()) return;
-  const Eigen::Vector3d p = Position();
+  const Eigen::Vector3d p = core_->Position();
   msg::Heartbeat h;
   h.node_id(s_.node_id());
   h.seq(++seq_);
@@ -94,28 +94,10 @@ void LinkmonNode::SendHeartbeat() {
   if (heartbeat_writer_.Write(h)) s_.health().Counter("heartbeats_sent").fetch_add(1);
 }
 
-void LinkmonNode::OnHeartbeat(const msg::Heartbeat& h) {
-  if (h.node_id() == s_.node_id()) return;
-  if (!std::isfinite(h.x_m()) || !std::isfinite(h.y_m()) || !std::isfinite(h.z_m())) {
-    s_.health().Reject("rejected_heartbeats", "heartbeat from node " + std::to_string(h.node_id()) +
-                                                  " with a non-finite position");
-    return;
-  }
-  auto [it, fresh] = links_.try_emplace(h.node_id(), window_s_);
-  if (fresh) spdlog::info("hearing node {}", h.node_id());
-  const uint64_t lost_before = it->second.lost_total();
-  const Eigen::Vector3d sender(h.x_m(), h.y_m(), h.z_m());
-  mesh::DeliveryTracker::TrialSink sink;
-  if (fit_enabled_) sink = [this](double d, bool ok) { observations_.Add(d, ok); };
-  it->second.Receive(h.seq(), s_.clock().NowNs(), sender, Position(), sink);
-  s_.health().Counter("heartbeats_received").fetch_add(1);
-  s_.health().Counter("heartbeats_lost").fetch_add(it->second.lost_total() - lost_before);
-}
-
 void LinkmonNode::PublishStatus() {
   const int64_t now = s_.clock().NowNs();
   const int64_t period_ns = static_cast<int64_t>(period_s_ * 1e9);
-  for (auto& [from, tracker] : links_) {
+  for (const auto& [from, tracker] : core_->links()) {
     msg::LinkStatus st;
     st.from_node(from);
     st.to_node(s_.node_id());
@@ -131,7 +113,7 @@ void LinkmonNode::PublishStatus() {
 }
 
 void LinkmonNode::Fit() {
-  const mesh::LinkFit fit = mesh::FitLinkModel(observations_, prior_, fit_min_);
+  const mesh::LinkFit fit = mesh::FitLinkModel(core_->observations(), prior_, fit_min_);
   msg::LinkModel m;
   m.node_id(s_.node_id());
   m.stamp_ns(s_.clock().NowNs());

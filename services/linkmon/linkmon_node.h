@@ -11,6 +11,7 @@
 #include "common/mesh/delivery.h"
 #include "common/mesh/link_fit.h"
 #include "common/service/service.h"
+#include "services/linkmon/linkmon_core.h"
 
 namespace meshsense::linkmon {
 
@@ -20,17 +21,11 @@ class LinkmonNode final : public Node {
 
  private:
   void SendHeartbeat();
-  void OnHeartbeat(const msg::Heartbeat& h);
   void PublishStatus();
   void Fit();
   void PollBatman();
-  Eigen::Vector3d Position() const;
 
   Service& s_;
-  uint32_t vehicle_id_;
-  Eigen::Vector3d static_position_;
-  bool have_state_ = false;
-  Eigen::Vector3d state_position_ = Eigen::Vector3d::Zero();
   double period_s_, window_s_;
   bool fit_enabled_;
   uint64_t fit_min_;
@@ -38,8 +33,7 @@ class LinkmonNode final : public Node {
   std::map<std::string, uint32_t> batman_macs_;
   std::map<uint32_t, double> batman_tq_;
   uint32_t seq_ = 0;
-  std::map<uint32_t, mesh::DeliveryTracker> links_;
-  mesh::LinkObservations observations_;
+  std::unique_ptr<LinkmonCore> core_;
   mesh::LinkPrior prior_;
 
   dds::Writer<msg::Heartbeat> heartbeat_writer_;

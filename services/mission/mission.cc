@@ -200,6 +200,8 @@ YAML::Node Mission::CommonConfig(uint32_t node_id, const std::string& ip) const 
   n["node_id"] = node_id;
   n["clock"] = "sim";
   n["log_level"] = settings_.log_level;
+  // The mission's aircraft: samples naming any other vehicle are rejected (docs/topics.md).
+  for (const auto& a : scenario_.aircraft) n["vehicles"].push_back(a.id);
   YAML::Node dds;
   dds["domain_id"] = domain_;
   if (mesh_) {

@@ -312,7 +312,7 @@ class Observer {
 // Publishes VehicleState along Sky::At at 50 Hz.
 class Autopilot {
  public:
-  explicit Autopilot(dds::Participant& p) : writer_(p) {
+  explicit Autopilot(dds::Participant& p) : writer_(p, dds::EndpointOptions::AsNode(kVehicle)) {
     thread_ = std::thread([this] {
       while (!stop_.load()) {
         const double t = SteadyNowNs() * 1e-9;

@@ -1,68 +1,11 @@
 #include "planner_node.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <spdlog/spdlog.h>
 
 namespace meshsense::planner {
-
-namespace {
-
-bool Finite(std::initializer_list<double> v) {
-  for (double x : v)
-    if (!std::isfinite(x)) return false;
-  return true;
-}
-
-PlanRecord FromMsg(const msg::Plan& m) {
-  PlanRecord p;
-  p.vehicle_id = m.vehicle_id();
-  p.epoch = m.epoch();
-  p.start_ns = m.start_ns();
-  p.dt_s = m.dt_s();
-  p.start = {m.x0_m(), m.y0_m(), m.psi0_rad()};
-  p.speed_mps = m.speed_mps();
-  p.altitude_m = m.altitude_m();
-  p.turn_rates = m.turn_rates();
-  for (const auto& q : m.predicted()) p.predicted.push_back({q.x_m(), q.y_m(), q.psi_rad()});
-  p.utility = m.utility();
-  p.priority = m.priority();
-  p.extrapolated = (m.flags() & 1) != 0;
-  double w = 0;
-  for (double u : p.turn_rates) w = std::max(w, std::abs(u));
-  p.omega_max_rps = std::max(w, 0.1);
-  return p;
-}
-
-msg::Plan ToMsg(const PlanRecord& p, uint32_t node) {
-  msg::Plan m;
-  m.vehicle_id(p.vehicle_id);
-  m.node_id(node);
-  m.epoch(p.epoch);
-  m.start_ns(p.start_ns);
-  m.dt_s(p.dt_s);
-  m.x0_m(p.start.x_m);
-  m.y0_m(p.start.y_m);
-  m.psi0_rad(p.start.psi_rad);
-  m.speed_mps(p.speed_mps);
-  m.altitude_m(p.altitude_m);
-  m.turn_rates(p.turn_rates);
-  for (const auto& q : p.predicted) {
-    msg::PlanPoint pt;
-    pt.x_m(static_cast<float>(q.x_m));
-    pt.y_m(static_cast<float>(q.y_m));
-    pt.psi_rad(static_cast<float>(q.psi_rad));
-    m.predicted().push_back(pt);
-  }
-  m.utility(p.utility);
-  m.planning_time_s(p.planning_time_s);
-  m.evaluations(p.evaluations);
-  m.priority(p.priority);
-  m.flags(p.extrapolated ? 1 : 0);
-  return m;
-}
-
-}  // namespace
 
 PlannerConfig ConfigFrom(const Config& c, uint32_t node_id) {
   PlannerConfig p;
@@ -138,49 +81,25 @@ PlannerNode::PlannerNode(Service& s)
   // it still publishes the best plan found.
   budget_clock_s_ = c.GetInRange<double>("budget_s", 0.5, 0.001, 60.0);
   const bool use_link_model = c.Get<bool>("use_link_model", true);
+  inputs_ = std::make_unique<PlannerInputs>(core_, s.health(), s.limits(), use_link_model);
   auto& h = s.health();
-  for (const char* n :
-       {"epochs", "deadline_epochs", "missing_plans", "planning_ms_last", "planning_ms_max",
-        "utility_milli", "rejected_states", "rejected_plans", "rejected_estimates"})
+  for (const char* n : {"epochs", "deadline_epochs", "missing_plans", "planning_ms_last",
+                        "planning_ms_max", "utility_milli"})
     h.Counter(n);
-  s.loop().OnData(states_, [this](const msg::VehicleState& v, const auto&) {
-    if (!Finite({v.x_m(), v.y_m(), v.z_m(), v.psi_rad(), v.speed_mps()}) || v.vehicle_id() == 0) {
-      s_.health().Reject("rejected_states", "VehicleState with a non-finite field");
-      return;
-    }
-    core_.OnVehicleState(v.vehicle_id(),
-                         {v.stamp_ns(), {v.x_m(), v.y_m(), v.psi_rad()}, v.z_m(), v.speed_mps()});
+  s.loop().OnData(states_, [this](const msg::VehicleState& v, const auto& info) {
+    if (s_.Entitled(states_.WriterNode(info), v.vehicle_id(), "VehicleState"))
+      inputs_->OnVehicleState(v, s_.ValidationNowNs());
   });
-  s.loop().OnData(plans_in_, [this](const msg::Plan& m, const auto&) {
-    bool ok = m.vehicle_id() != 0 && m.dt_s() > 0 &&
-              Finite({m.x0_m(), m.y0_m(), m.psi0_rad(), m.speed_mps(), m.dt_s()});
-    for (double u : m.turn_rates()) ok = ok && std::isfinite(u) && std::abs(u) < 10.0;
-    if (!ok) {
-      s_.health().Reject("rejected_plans", "Plan with a non-finite or impossible field");
-      return;
-    }
-    core_.OnPlan(FromMsg(m));
+  s.loop().OnData(plans_in_, [this](const msg::Plan& m, const auto& info) {
+    if (s_.Entitled(plans_in_.WriterNode(info), m.vehicle_id(), "Plan"))
+      inputs_->OnPlan(m, s_.ValidationNowNs());
   });
   s.loop().OnData(estimates_, [this](const msg::TargetEstimate& e, const auto&) {
-    Eigen::Vector4d mean;
-    Eigen::Matrix4d cov;
-    for (int i = 0; i < 4; ++i) mean[i] = e.mean()[i];
-    for (int i = 0; i < 16; ++i) cov(i / 4, i % 4) = e.covariance()[i];
-    if (!mean.allFinite() || !cov.allFinite()) {
-      s_.health().Reject("rejected_estimates", "TargetEstimate with a non-finite field");
-      return;
-    }
-    core_.OnEstimate(e.emitter_id(),
-                     {e.stamp_ns(), e.estimator() == msg::ESTIMATOR_BATCH, mean, cov});
+    inputs_->OnEstimate(e, s_.ValidationNowNs());
   });
-  if (use_link_model) {
-    s.loop().OnData(links_, [this](const msg::LinkModel& m, const auto&) {
-      if (m.source() == msg::LINK_PRIOR || !Finite({m.center_m(), m.width_m(), m.offset()}) ||
-          m.width_m() <= 0)
-        return;
-      core_.OnLinkModel(models::LinkModel::Erfc(m.center_m(), m.width_m(), m.offset()));
-    });
-  }
+  s.loop().OnData(links_, [this](const msg::LinkModel& m, const auto&) {
+    inputs_->OnLinkModel(m, s_.ValidationNowNs());
+  });
   s.loop().Every(s.clock(), 0.1, [this] { Tick(); });
 }
 
@@ -199,7 +118,7 @@ void PlannerNode::Tick() {
   h.Set("planning_ms_last", ms);
   if (ms > h.Value("planning_ms_max")) h.Set("planning_ms_max", ms);
   h.Set("utility_milli", static_cast<uint64_t>(std::max(0.0, d.result.utility * 1000.0)));
-  plans_out_.Write(ToMsg(d.result, s_.node_id()));
+  plans_out_.Write(ToMsg(d.result, s_.node_id(), s_.clock().NowNs()));
   spdlog::debug("epoch {}: priority {}, J {:.3f}, {} evaluations in {:.1f} ms ({}, {} missing)",
                 d.epoch, d.result.priority, d.result.utility, d.result.evaluations,
                 d.result.planning_time_s * 1e3, d.why, d.missing);

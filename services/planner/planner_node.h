@@ -1,9 +1,12 @@
 #pragma once
 // meshsense-planner: wires PlannerCore to the topics (one planner per aircraft).
 
+#include <memory>
 #include "common/dds/endpoint.h"
 #include "common/service/service.h"
+
 #include "planner_core.h"
+#include "planner_inputs.h"
 
 namespace meshsense::planner {
 
@@ -18,6 +21,7 @@ class PlannerNode final : public Node {
   void Tick();
   Service& s_;
   PlannerCore core_;
+  std::unique_ptr<PlannerInputs> inputs_;
   double budget_clock_s_;
   planning::GaOptions ga_;
   dds::Reader<msg::VehicleState> states_;

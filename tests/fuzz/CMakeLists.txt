@@ -9,6 +9,12 @@ set(MESHSENSE_FUZZ_SECONDS 15 CACHE STRING "time bound of each fuzz test [s]")
 set(MESHSENSE_FUZZ_RUNS 300000 CACHE STRING "bound on the executions of each fuzz test")
 
 set(fuzz_targets receiver_line mavlink can_frame config scenario fusion_sample)
+# One target per DDS topic type a service reads (deserialised with the generated type support,
+# then validation and the consumers' handling): a few seconds each, with seeds they write
+# themselves.
+set(dds_fuzz_targets plan vehicle_state target_estimate link_model backfill_request
+                     measurement_batch heartbeat rssi_measurement)
+set(MESHSENSE_FUZZ_DDS_SECONDS 3 CACHE STRING "time bound of each DDS-sample fuzz test [s]")
 
 # Is there a clang++ that links -fsanitize=fuzzer,address,undefined? (Debian: clang, libclang-rt-14-dev.)
 set(fuzz_skip "")
@@ -50,7 +56,7 @@ message(STATUS "fuzz tests: ${MESHSENSE_FUZZ_CXX}, ${MESHSENSE_FUZZ_SECONDS} s o
 include(ExternalProject)
 set(fuzz_bin ${CMAKE_BINARY_DIR}/fuzz/bin)
 set(fuzz_byproducts)
-foreach(t IN LISTS fuzz_targets)
+foreach(t IN LISTS fuzz_targets dds_fuzz_targets)
   list(APPEND fuzz_byproducts ${fuzz_bin}/fuzz_${t})
 endforeach()
 cmake_host_system_information(RESULT fuzz_jobs QUERY NUMBER_OF_LOGICAL_CORES)
@@ -81,4 +87,13 @@ foreach(t IN LISTS fuzz_targets)
   # integration tests must not share the machine with it.
   set_tests_properties(fuzz.${t} PROPERTIES
     LABELS fuzz RUN_SERIAL ON TIMEOUT 600)
+endforeach()
+foreach(t IN LISTS dds_fuzz_targets)
+  add_test(NAME fuzz.${t}
+           COMMAND ${CMAKE_COMMAND} -DFUZZER=${fuzz_bin}/fuzz_${t}
+                   -DSEEDS=${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t}
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/work/${t} -DWRITE_SEEDS=ON
+                   -DSECONDS=${MESHSENSE_FUZZ_DDS_SECONDS} -DRUNS=${MESHSENSE_FUZZ_RUNS}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzzer.cmake)
+  set_tests_properties(fuzz.${t} PROPERTIES LABELS fuzz RUN_SERIAL ON TIMEOUT 300)
 endforeach()

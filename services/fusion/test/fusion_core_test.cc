@@ -298,7 +298,7 @@ TEST(FusionCore, BadSamplesAreCountedAndHeldSoTheyAreNotAskedForAgain) {
   EXPECT_EQ(h.Value("bad_pose"), 2u);
   EXPECT_EQ(h.Value("no_pose"), 1u);
   EXPECT_EQ(h.Value("lost_at_source"), 1u);
-  EXPECT_EQ(h.Value("unknown_vehicle"), 1u);
+  EXPECT_EQ(h.Value("rejected_measurement_vehicle"), 1u);
   EXPECT_EQ(h.Value("bad_seq"), 1u);
   EXPECT_EQ(h.Value("fused_live"), 1u);
   EXPECT_EQ(c.held(), 9u);

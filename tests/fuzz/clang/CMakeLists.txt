@@ -20,6 +20,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
+find_package(Ceres REQUIRED)
 
 # Fuzzing flags: coverage-guided, address + undefined behaviour checks, every UB report fatal.
 set(FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
@@ -55,18 +56,47 @@ fuzz_target(fuzz_scenario
           ${S}/common/util/config.cc ${S}/common/protocol/geodetic.cc ${MODELS}
   LIBS yaml-cpp Eigen3::Eigen)
 
-# Incoming DDS sample validation: the real FusionCore (Add -> Classify -> journal -> live filter)
-# with the generated msg types compiled here by clang (only the types, no DDS endpoints).
 set(GEN ${MESHSENSE_GEN_DIR}/meshsense/msg)
+
+# DDS samples (docs/fuzzing.md, "DDS samples"): one target per topic type a service reads. Each
+# deserialises its input with the generated PubSubType, as a DataReader does, and hands the samples
+# to the consumers' real handling code (common/validate first). The consumers are compiled once, in
+# a library the targets share. With MESHSENSE_FUZZ_WRITE_SEEDS=DIR a target writes its seed inputs
+# (valid samples, serialized) into DIR and exits: run_fuzzer.cmake does that before each run, so the
+# seeds always match the IDL.
+set(MSG_SOURCES)
+foreach(idl types vehicle measurement estimate mesh health)
+  list(APPEND MSG_SOURCES ${GEN}/${idl}.cxx ${GEN}/${idl}PubSubTypes.cxx)
+endforeach()
+set_source_files_properties(${MSG_SOURCES} PROPERTIES COMPILE_OPTIONS -w)
+add_library(fuzz_consumers STATIC
+  ${MSG_SOURCES}
+  ${S}/common/validate/validate.cc
+  ${S}/common/service/health.cc ${S}/common/util/log.cc
+  ${S}/services/planner/planner_core.cc ${S}/services/planner/planner_inputs.cc
+  ${S}/common/planning/scenario.cc ${S}/common/planning/utility.cc
+  ${S}/common/planning/full_mi.cc ${S}/common/planning/ga.cc ${S}/common/planning/planner.cc
+  ${S}/services/gateway/gateway_core.cc
+  ${S}/services/fusion/fusion_core.cc ${S}/services/fusion/seq_set.cc
+  ${S}/common/estimation/estimator.cc ${S}/common/estimation/ukf.cc
+  ${S}/common/estimation/gaussian_sum.cc
+  ${S}/common/io/journal.cc ${S}/common/io/crc32c.cc
+  ${S}/services/ingest/ingest_core.cc ${S}/services/ingest/pose_buffer.cc
+  ${S}/common/receiver/line.cc
+  ${S}/services/linkmon/linkmon_core.cc ${S}/common/mesh/delivery.cc ${S}/common/mesh/link_fit.cc
+  ${MODELS})
+target_include_directories(fuzz_consumers PUBLIC ${S} ${MESHSENSE_GEN_DIR} ${GEN})
+target_compile_options(fuzz_consumers PRIVATE ${FUZZ_FLAGS})
+target_link_libraries(fuzz_consumers PUBLIC Eigen3::Eigen spdlog::spdlog fastcdr fastrtps Ceres::ceres)
+
+set(DDS_FUZZ_TARGETS plan vehicle_state target_estimate link_model backfill_request
+                     measurement_batch heartbeat rssi_measurement)
+foreach(t IN LISTS DDS_FUZZ_TARGETS)
+  fuzz_target(fuzz_${t} SOURCES ${S}/tests/fuzz/targets/fuzz_${t}.cc LIBS fuzz_consumers)
+endforeach()
+
+# Incoming RSSI samples at the fusion centre: the real FusionCore (Add -> Classify -> journal ->
+# live filter) driven operation by operation.
 fuzz_target(fuzz_fusion_sample
   SOURCES ${S}/tests/fuzz/targets/fuzz_fusion_sample.cc
-          ${S}/services/fusion/fusion_core.cc ${S}/services/fusion/seq_set.cc
-          ${S}/common/estimation/estimator.cc ${S}/common/estimation/ukf.cc
-          ${S}/common/estimation/gaussian_sum.cc
-          ${S}/common/io/journal.cc ${S}/common/io/crc32c.cc
-          ${S}/common/service/health.cc ${S}/common/util/log.cc ${MODELS}
-          ${GEN}/types.cxx ${GEN}/measurement.cxx ${GEN}/estimate.cxx ${GEN}/health.cxx
-  LIBS Eigen3::Eigen spdlog::spdlog fastcdr fastrtps)
-target_include_directories(fuzz_fusion_sample PRIVATE ${MESHSENSE_GEN_DIR} ${GEN})
-set_source_files_properties(${GEN}/types.cxx ${GEN}/measurement.cxx ${GEN}/estimate.cxx
-                            ${GEN}/health.cxx PROPERTIES COMPILE_OPTIONS -w)
+  LIBS fuzz_consumers)

@@ -29,7 +29,7 @@ void Path::At(double t, double* x, double* y, double* psi) const {
 
 Flight::Flight(dds::Participant& p, uint32_t vehicle, std::vector<Emitter> emitters,
                double line_rate_hz, uint32_t seed)
-    : writer_(p),
+    : writer_(p, dds::EndpointOptions::AsNode(vehicle)),
       vehicle_(vehicle),
       emitters_(std::move(emitters)),
       line_rate_hz_(line_rate_hz),
@@ -243,17 +243,44 @@ void ServiceProcess::Kill() {
 
 std::string ServiceProcess::Log() const { return logs_ + (process_ ? process_->Stderr() : ""); }
 
-Rig::Rig(const std::string& tag, const std::string& extra_ingest, const std::string& extra_fusion)
-    : dir(MakeTempDir(tag)), domain(PrivateDomain()) {
+std::string SecurityYaml(const std::string& pki, uint32_t node) {
+  if (pki.empty()) return "";
+  const std::string me = pki + "/node-" + std::to_string(node);
+  return "  security:\n    ca: " + pki + "/ca.pem\n    certificate: " + me +
+         "/cert.pem\n    private_key: " + me + "/key.pem\n    governance: " + pki +
+         "/governance.p7s\n    permissions: " + me + "/permissions.p7s\n";
+}
+
+dds::DdsOptions NodeOptions(uint32_t domain, uint32_t node, const std::string& pki) {
+  dds::DdsOptions o;
+  o.domain_id = domain;
+  o.node_id = node;
+  o.name = "datapath-test-" + std::to_string(node);
+  if (pki.empty()) return o;
+  const std::string me = pki + "/node-" + std::to_string(node);
+  o.security_ca = pki + "/ca.pem";
+  o.security_cert = me + "/cert.pem";
+  o.security_key = me + "/key.pem";
+  o.security_governance = pki + "/governance.p7s";
+  o.security_permissions = me + "/permissions.p7s";
+  return o;
+}
+
+std::string Rig::Common(uint32_t node) const {
+  return "health_period_s: 0.2\ndds:\n  domain_id: " + std::to_string(domain) + "\n" +
+         SecurityYaml(pki, node);
+}
+
+Rig::Rig(const std::string& tag, const std::string& extra_ingest, const std::string& extra_fusion,
+         const std::string& pki_dir, uint32_t rig_node)
+    : dir(MakeTempDir(tag)), pki(pki_dir), domain(PrivateDomain()) {
   device = dir + "/ttyRF0";
   ingest_journal = dir + "/ingest-1.journal";
   fusion_journal = dir + "/fusion.journal";
-  const std::string common =
-      "health_period_s: 0.2\ndds:\n  domain_id: " + std::to_string(domain) + "\n";
   {
     std::ofstream f(dir + "/ingest.yaml");
     f << "node_id: 1\n"
-      << common << "ingest:\n  device: " << device
+      << Common(1) << "ingest:\n  device: " << device
       << "\n  baud: 115200\n  journal: " << ingest_journal
       << "\n  reopen_min_s: 0.05\n  reopen_max_s: 0.2\n  wifi_macs:\n"
          "    - {mac: \"0a:1b:2c:3d:4e:5f\", emitter_id: 77}\n"
@@ -262,14 +289,11 @@ Rig::Rig(const std::string& tag, const std::string& extra_ingest, const std::str
   {
     std::ofstream f(dir + "/fusion.yaml");
     f << "node_id: 0\nlog_level: debug\n"
-      << common << "fusion:\n  journal: " << fusion_journal
+      << Common(0) << "fusion:\n  journal: " << fusion_journal
       << "\n  batch_period_s: 1.0\n  estimate_min_interval_s: 0.05\n  backfill_period_s: 0.1\n"
       << extra_fusion;
   }
-  dds::DdsOptions o;
-  o.domain_id = domain;
-  o.name = "datapath-test";
-  participant = std::make_unique<dds::Participant>(o);
+  participant = std::make_unique<dds::Participant>(NodeOptions(domain, rig_node, pki));
   ingest = std::make_unique<ServiceProcess>("ingest", dir + "/ingest.yaml");
   fusion = std::make_unique<ServiceProcess>("fusion", dir + "/fusion.yaml");
 }

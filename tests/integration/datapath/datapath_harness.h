@@ -25,6 +25,13 @@
 
 namespace meshsense::testing {
 
+using Counters = std::map<std::string, uint64_t>;
+/// A counter's value (0 when the service has not created it).
+inline uint64_t At(const Counters& c, const std::string& k) {
+  auto it = c.find(k);
+  return it == c.end() ? 0 : it->second;
+}
+
 /// A DDS domain unlikely to be shared with another test or engineer on this machine.
 uint32_t PrivateDomain();
 
@@ -141,11 +148,21 @@ class ServiceProcess {
   std::string logs_;
 };
 
-/// Working directory, configs and processes of one test.
+/// The `dds:` keys of node `node` with the mission PKI in `pki` (deploy/security/make-pki); empty
+/// when `pki` is.
+std::string SecurityYaml(const std::string& pki, uint32_t node);
+/// Participant options of node `node` on `domain`, secured with `pki` unless it is empty.
+dds::DdsOptions NodeOptions(uint32_t domain, uint32_t node, const std::string& pki = "");
+
+/// Working directory, configs and processes of one test. With `pki`, every service and the rig's
+/// participant (as node `rig_node`) run DDS Security with that mission PKI.
 struct Rig {
   explicit Rig(const std::string& tag, const std::string& extra_ingest = "",
-               const std::string& extra_fusion = "");
-  std::string dir, device, ingest_journal, fusion_journal;
+               const std::string& extra_fusion = "", const std::string& pki = "",
+               uint32_t rig_node = 0);
+  /// The common part of a node's config (domain, health period, security).
+  std::string Common(uint32_t node) const;
+  std::string dir, device, ingest_journal, fusion_journal, pki;
   uint32_t domain;
   std::unique_ptr<dds::Participant> participant;
   std::unique_ptr<ServiceProcess> ingest, fusion;

@@ -23,13 +23,6 @@
 namespace meshsense::testing {
 namespace {
 
-using Counters = std::map<std::string, uint64_t>;
-
-uint64_t At(const Counters& c, const std::string& k) {
-  auto it = c.find(k);
-  return it == c.end() ? 0 : it->second;
-}
-
 // Within about 250 m of where the aircraft starts, (250, 0): the live filter starts there with the
 // thesis's P0 (141 m standard deviation in x and y).
 const std::vector<Emitter> kEmitters = {{11, 100.0, -50.0}, {12, 80.0, 160.0}};
@@ -352,7 +345,7 @@ TEST(ingest_input, MalformedLinesAndSamplesAreRejectedCountedAndSurvived) {
   EXPECT_TRUE(rig.ingest->Running());
 
   // Malformed samples straight to fusion, as a misbehaving aircraft 5 would send them.
-  dds::Writer<msg::RssiMeasurement> w(*rig.participant);
+  dds::Writer<msg::RssiMeasurement> w(*rig.participant, dds::EndpointOptions::AsNode(5));
   ASSERT_TRUE(health.WaitFor(
       "fusion", [](const Counters& c) { return At(c, "held") >= 1; }, 20));
   const int64_t now = WallNowNs();
@@ -384,7 +377,7 @@ TEST(ingest_input, MalformedLinesAndSamplesAreRejectedCountedAndSurvived) {
   bad.back().sample().pose().y_m(NAN);
   bad.push_back(sample());
   bad.back().sample().emitter_id(1u << 30);
-  bad.push_back(sample(999));  // unknown vehicle
+  bad.push_back(sample(999));  // vehicle 999 from aircraft 5's writer: foreign
   bad.push_back(sample());
   bad.back().sample().seq(0);
   for (const auto& m : bad) {
@@ -395,14 +388,15 @@ TEST(ingest_input, MalformedLinesAndSamplesAreRejectedCountedAndSurvived) {
       "fusion",
       [](const Counters& c) {
         return At(c, "bad_rssi") == 2 && At(c, "bad_stamp") == 1 && At(c, "bad_pose") == 2 &&
-               At(c, "unknown_emitter") == 1 && At(c, "unknown_vehicle") == 1 &&
-               At(c, "bad_seq") == 1;
+               At(c, "unknown_emitter") == 1 && At(c, "rejected_foreign") == 1 &&
+               At(c, "rejected_measurement_seq") == 1;
       },
       20))
       << "fusion counters: bad_rssi " << health.Get("fusion", "bad_rssi") << ", bad_stamp "
       << health.Get("fusion", "bad_stamp") << ", bad_pose " << health.Get("fusion", "bad_pose")
-      << ", unknown_emitter " << health.Get("fusion", "unknown_emitter") << ", unknown_vehicle "
-      << health.Get("fusion", "unknown_vehicle") << ", bad_seq " << health.Get("fusion", "bad_seq");
+      << ", unknown_emitter " << health.Get("fusion", "unknown_emitter") << ", rejected_foreign "
+      << health.Get("fusion", "rejected_foreign") << ", rejected_measurement_seq "
+      << health.Get("fusion", "rejected_measurement_seq");
   EXPECT_TRUE(rig.fusion->Running());
   EXPECT_EQ(rig.fusion->Stop(), 0) << rig.fusion->Log();
   EXPECT_EQ(rig.ingest->Stop(), 0) << rig.ingest->Log();

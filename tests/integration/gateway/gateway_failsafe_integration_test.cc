@@ -154,7 +154,7 @@ class GatewayProcess : public ::testing::Test {
       : dir_(MakeTempDir("gwfs")),
         domain_(GatewayTestDomain()),
         participant_(Options(domain_)),
-        plans_(participant_),
+        plans_(participant_, dds::EndpointOptions::AsNode(1)),  // as aircraft 1's planner
         health_(participant_),
         health_waiter_(health_.data_condition()) {}
   ~GatewayProcess() override {

@@ -122,7 +122,7 @@ SimHarness::SimHarness(const std::string& tag)
       run_dir(dir + "/run"),
       domain(GatewayTestDomain()),
       participant_(Options(domain)),
-      plans_(participant_),
+      plans_(participant_, dds::EndpointOptions::AsNode(1)),  // as aircraft 1's planner
       states_(participant_),
       clock_reader_(participant_),
       states_waiter_(states_.data_condition()),
