@@ -7,90 +7,6 @@
 
 namespace meshsense::planner {
 
-namespace {
-
-bool Finite(std::initializer_list<double> v) {
-  for (double x : v)
-    if (!std::isfinite(x)) return false;
-  return true;
-}
-
-PlanRecord FromMsg(const msg::Plan& m) {
-  PlanRecord p;
-  p.vehicle_id = m.vehicle_id();
-  p.epoch = m.epoch();
-  p.start_ns = m.start_ns();
-  p.dt_s = m.dt_s();
-  p.start = {m.x0_m(), m.y0_m(), m.psi0_rad()};
-  p.speed_mps = m.speed_mps();
-  p.altitude_m = m.altitude_m();
-  p.turn_rates = m.turn_rates();
-  for (const auto& q : m.predicted()) p.predicted.push_back({q.x_m(), q.y_m(), q.psi_rad()});
-  p.utility = m.utility();
-  p.priority = m.priority();
-  p.extrapolated = (m.flags() & 1) != 0;
-  p.relay = (m.flags() & 2) != 0;
-  for (const auto& r : m.formation()) {
-    PlanRecord::FormationEntry e;
-    e.vehicle_id = r.vehicle_id();
-    e.slot.role = r.role() == 1 ? planning::Role::kRelay : planning::Role::kSensor;
-    e.slot.relay_index = r.relay_index();
-    e.slot.target = r.target() == 0xff ? -1 : r.target();
-    e.slot.goal = Eigen::Vector2d(r.goal_x_m(), r.goal_y_m());
-    if (e.slot.goal.allFinite()) p.formation.push_back(e);
-  }
-  for (uint8_t x : m.formation_shares()) p.shares.push_back(x);
-  double w = 0;
-  for (double u : p.turn_rates) w = std::max(w, std::abs(u));
-  p.omega_max_rps = std::max(w, 0.1);
-  return p;
-}
-
-msg::Plan ToMsg(const PlanRecord& p, uint32_t node) {
-  msg::Plan m;
-  m.vehicle_id(p.vehicle_id);
-  m.node_id(node);
-  m.epoch(p.epoch);
-  m.start_ns(p.start_ns);
-  m.dt_s(p.dt_s);
-  m.x0_m(p.start.x_m);
-  m.y0_m(p.start.y_m);
-  m.psi0_rad(p.start.psi_rad);
-  m.speed_mps(p.speed_mps);
-  m.altitude_m(p.altitude_m);
-  m.turn_rates(p.turn_rates);
-  for (const auto& q : p.predicted) {
-    msg::PlanPoint pt;
-    pt.x_m(static_cast<float>(q.x_m));
-    pt.y_m(static_cast<float>(q.y_m));
-    pt.psi_rad(static_cast<float>(q.psi_rad));
-    m.predicted().push_back(pt);
-  }
-  m.utility(p.utility);
-  m.planning_time_s(p.planning_time_s);
-  m.evaluations(p.evaluations);
-  m.priority(p.priority);
-  m.flags(static_cast<uint8_t>((p.extrapolated ? 1 : 0) | (p.relay ? 2 : 0)));
-  for (const auto& e : p.formation) {
-    if (m.formation().size() >= 16) break;
-    msg::RoleAssignment r;
-    r.vehicle_id(e.vehicle_id);
-    r.role(e.slot.role == planning::Role::kRelay ? 1 : 0);
-    r.relay_index(static_cast<uint8_t>(std::clamp(e.slot.relay_index, 0, 255)));
-    r.target(static_cast<uint8_t>(e.slot.target < 0 ? 0xff : std::min(e.slot.target, 254)));
-    r.goal_x_m(static_cast<float>(e.slot.goal.x()));
-    r.goal_y_m(static_cast<float>(e.slot.goal.y()));
-    m.formation().push_back(r);
-  }
-  for (int x : p.shares) {
-    if (m.formation_shares().size() >= 16) break;
-    m.formation_shares().push_back(static_cast<uint8_t>(std::clamp(x, 0, 255)));
-  }
-  return m;
-}
-
-}  // namespace
-
 PlannerConfig ConfigFrom(const Config& c, uint32_t node_id) {
   PlannerConfig p;
   p.vehicle_id = c.Get<uint32_t>("vehicle_id", node_id);
@@ -171,51 +87,27 @@ PlannerNode::PlannerNode(Service& s)
   // 0: write each plan once (reliable, transient local); else also repeat it at this period.
   plan_repeat_s_ = c.GetInRange<double>("plan_repeat_s", 0.1, 0.0, 60.0);
   const bool use_link_model = c.Get<bool>("use_link_model", true);
+  inputs_ = std::make_unique<PlannerInputs>(core_, s.health(), s.limits(), use_link_model);
   auto& h = s.health();
   for (const char* n :
        {"epochs", "deadline_epochs", "missing_plans", "planning_ms_last", "planning_ms_max",
-        "utility_milli", "rejected_states", "rejected_plans", "rejected_estimates", "relay_epochs",
-        "sensor_epochs", "role_relay_index", "follower_epochs", "true_plan_epochs", "plan_repeats",
-        "missed_epochs", "over_budget_epochs"})
+        "utility_milli", "relay_epochs", "sensor_epochs", "role_relay_index", "follower_epochs",
+        "true_plan_epochs", "plan_repeats", "missed_epochs", "over_budget_epochs"})
     h.Counter(n);
-  s.loop().OnData(states_, [this](const msg::VehicleState& v, const auto&) {
-    if (!Finite({v.x_m(), v.y_m(), v.z_m(), v.psi_rad(), v.speed_mps()}) || v.vehicle_id() == 0) {
-      s_.health().Reject("rejected_states", "VehicleState with a non-finite field");
-      return;
-    }
-    core_.OnVehicleState(v.vehicle_id(),
-                         {v.stamp_ns(), {v.x_m(), v.y_m(), v.psi_rad()}, v.z_m(), v.speed_mps()});
+  s.loop().OnData(states_, [this](const msg::VehicleState& v, const auto& info) {
+    if (s_.Entitled(states_.WriterNode(info), v.vehicle_id(), "VehicleState"))
+      inputs_->OnVehicleState(v, s_.ValidationNowNs());
   });
-  s.loop().OnData(plans_in_, [this](const msg::Plan& m, const auto&) {
-    bool ok = m.vehicle_id() != 0 && m.dt_s() > 0 &&
-              Finite({m.x0_m(), m.y0_m(), m.psi0_rad(), m.speed_mps(), m.dt_s()});
-    for (double u : m.turn_rates()) ok = ok && std::isfinite(u) && std::abs(u) < 10.0;
-    if (!ok) {
-      s_.health().Reject("rejected_plans", "Plan with a non-finite or impossible field");
-      return;
-    }
-    core_.OnPlan(FromMsg(m));
+  s.loop().OnData(plans_in_, [this](const msg::Plan& m, const auto& info) {
+    if (s_.Entitled(plans_in_.WriterNode(info), m.vehicle_id(), "Plan"))
+      inputs_->OnPlan(m, s_.ValidationNowNs());
   });
   s.loop().OnData(estimates_, [this](const msg::TargetEstimate& e, const auto&) {
-    Eigen::Vector4d mean;
-    Eigen::Matrix4d cov;
-    for (int i = 0; i < 4; ++i) mean[i] = e.mean()[i];
-    for (int i = 0; i < 16; ++i) cov(i / 4, i % 4) = e.covariance()[i];
-    if (!mean.allFinite() || !cov.allFinite()) {
-      s_.health().Reject("rejected_estimates", "TargetEstimate with a non-finite field");
-      return;
-    }
-    core_.OnEstimate(e.emitter_id(),
-                     {e.stamp_ns(), e.estimator() == msg::ESTIMATOR_BATCH, mean, cov});
+    inputs_->OnEstimate(e, s_.ValidationNowNs());
   });
-  if (use_link_model) {
-    s.loop().OnData(links_, [this](const msg::LinkModel& m, const auto&) {
-      if (m.source() == msg::LINK_PRIOR || !Finite({m.center_m(), m.width_m(), m.offset()}) ||
-          m.width_m() <= 0)
-        return;
-      core_.OnLinkModel(models::LinkModel::Erfc(m.center_m(), m.width_m(), m.offset()));
-    });
-  }
+  s.loop().OnData(links_, [this](const msg::LinkModel& m, const auto&) {
+    inputs_->OnLinkModel(m, s_.ValidationNowNs());
+  });
   s.loop().Every(s.clock(), 0.1, [this] {
     Tick();
     Repeat();
@@ -230,6 +122,7 @@ void PlannerNode::Repeat() {
     return;
   }
   if (static_cast<double>(now - last_write_ns_) < plan_repeat_s_ * 1e9 - 1e6) return;
+  last_plan_->stamp_ns(now);
   plans_out_.Write(*last_plan_);
   last_write_ns_ = now;
   s_.health().Counter("plan_repeats").fetch_add(1);
@@ -276,19 +169,15 @@ void PlannerNode::Tick() {
     h.Counter("follower_epochs").fetch_add(1);
     if (d.missing == 0) h.Counter("true_plan_epochs").fetch_add(1);
   }
-  last_plan_ = ToMsg(d.result, s_.node_id());
+  last_plan_ = ToMsg(d.result, s_.node_id(), s_.clock().NowNs());
   last_plan_end_ns_ = d.result.start_ns +
                       static_cast<int64_t>(std::llround(
                           d.result.dt_s * 1e9 * static_cast<double>(d.result.turn_rates.size())));
   last_write_ns_ = s_.clock().NowNs();
   plans_out_.Write(*last_plan_);
-  spdlog::debug(
-      "epoch {}: priority {}, J {:.3f}, {} evaluations in {:.1f} ms ({}, {} missing), role {} "
-      "{} of target {} at ({:.0f}, {:.0f})",
-      d.epoch, d.result.priority, d.result.utility, d.result.evaluations,
-      d.result.planning_time_s * 1e3, d.why, d.missing,
-      d.role.role == planning::Role::kRelay ? "relay" : "sensor", d.role.relay_index, d.role.target,
-      d.role.goal.x(), d.role.goal.y());
+  spdlog::debug("epoch {}: priority {}, J {:.3f}, {} evaluations in {:.1f} ms ({}, {} missing)",
+                d.epoch, d.result.priority, d.result.utility, d.result.evaluations,
+                d.result.planning_time_s * 1e3, d.why, d.missing);
 }
 
 }  // namespace meshsense::planner

@@ -1,11 +1,14 @@
 #pragma once
 // meshsense-planner: wires PlannerCore to the topics (one planner per aircraft).
 
+#include <memory>
 #include <optional>
 
 #include "common/dds/endpoint.h"
 #include "common/service/service.h"
+
 #include "planner_core.h"
+#include "planner_inputs.h"
 
 namespace meshsense::planner {
 
@@ -23,6 +26,7 @@ class PlannerNode final : public Node {
   void Repeat();
   Service& s_;
   PlannerCore core_;
+  std::unique_ptr<PlannerInputs> inputs_;
   double budget_clock_s_;
   double plan_repeat_s_ = 0.1;
   std::optional<msg::Plan> last_plan_;
