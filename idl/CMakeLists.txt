@@ -28,3 +28,18 @@ target_include_directories(meshsense_msg
 target_link_libraries(meshsense_msg PUBLIC fastrtps fastcdr)
 # Generated code is not ours to warn about.
 target_compile_options(meshsense_msg PRIVATE -w)
+
+# The IDL text of every topic file, self-contained, as a header (MCAP schemas, common/mcap).
+set(idl_text_header ${CMAKE_CURRENT_BINARY_DIR}/gen/meshsense/msg/idl_text.h)
+add_custom_command(
+  OUTPUT ${idl_text_header}
+  COMMAND ${CMAKE_COMMAND} -DIDL_DIR=${CMAKE_CURRENT_SOURCE_DIR} "-DNAMES=${MESHSENSE_IDL}"
+          -DOUT=${idl_text_header} -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_idl.cmake
+  DEPENDS ${idl_files} ${CMAKE_CURRENT_SOURCE_DIR}/embed_idl.cmake
+  COMMENT "idl_text.h"
+  VERBATIM)
+add_custom_target(meshsense_idl_text_gen DEPENDS ${idl_text_header})
+add_library(meshsense_idl_text INTERFACE)
+add_library(meshsense::idl_text ALIAS meshsense_idl_text)
+target_include_directories(meshsense_idl_text INTERFACE ${CMAKE_CURRENT_BINARY_DIR}/gen)
+add_dependencies(meshsense_idl_text meshsense_idl_text_gen)
