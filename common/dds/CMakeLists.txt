@@ -1,6 +1,6 @@
 meshsense_library(dds
-  SOURCES participant.cc loop.cc sim_clock.cc
-  PUBLIC_DEPS meshsense::msg meshsense::util fastrtps)
+  SOURCES participant.cc loop.cc sim_clock.cc raw.cc
+  PUBLIC_DEPS meshsense::msg meshsense::idl_text meshsense::util fastrtps)
 target_compile_definitions(meshsense_dds PRIVATE MESHSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 meshsense_test(dds_test

@@ -27,6 +27,9 @@ struct EndpointOptions {
   /// kAllNodesPartition for readers of per-node topics, the default partition otherwise).
   std::string partition;
 
+  /// KEEP_LAST readers/writers keep at least this many samples per instance (0: the profile's).
+  int32_t min_depth = 0;
+
   static EndpointOptions Topic(std::string name) {
     EndpointOptions o;
     o.topic = std::move(name);
@@ -49,13 +52,28 @@ inline void WidenResourceLimits(eprosima::fastdds::dds::ResourceLimitsQosPolicy&
   r.max_samples = std::max(r.max_samples, r.max_instances * r.max_samples_per_instance);
 }
 
+/// A new type support for topic `topic` of samples T: the generated one, unless the traits build
+/// it from the topic name (RawSample, common/dds/raw.h).
+template <class T>
+eprosima::fastdds::dds::TopicDataType* NewTypeSupport(const std::string& topic) {
+  if constexpr (requires { TopicTraits<T>::MakeType(topic); })
+    return TopicTraits<T>::MakeType(topic);
+  else
+    return new typename TopicTraits<T>::PubSubType();
+}
+
+inline void ApplyMinDepth(eprosima::fastdds::dds::HistoryQosPolicy& h, int32_t min_depth) {
+  if (h.kind == eprosima::fastdds::dds::KEEP_LAST_HISTORY_QOS && h.depth < min_depth)
+    h.depth = min_depth;
+}
+
 template <class T>
 class Writer {
  public:
   explicit Writer(Participant& p, const EndpointOptions& o = {}) {
     const std::string topic_name = o.topic.empty() ? TopicTraits<T>::kName : o.topic;
     const std::string profile = o.profile.empty() ? TopicTraits<T>::kName : o.profile;
-    auto* topic = p.topic(topic_name, new typename TopicTraits<T>::PubSubType());
+    auto* topic = p.topic(topic_name, NewTypeSupport<T>(topic_name));
     std::string partition = o.partition;
     if (partition.empty() && TopicTraits<T>::kPerNode)
       partition = NodePartition(p.options().node_id);
@@ -63,6 +81,7 @@ class Writer {
     eprosima::fastdds::dds::DataWriterQos qos;
     if (publisher_->get_datawriter_qos_from_profile(profile, qos) ==
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      ApplyMinDepth(qos.history(), o.min_depth);
       WidenResourceLimits(qos.resource_limits(), qos.history());
       writer_ = publisher_->create_datawriter(topic, qos);
     }
@@ -100,13 +119,14 @@ class Reader {
   explicit Reader(Participant& p, const EndpointOptions& o = {}) {
     const std::string topic_name = o.topic.empty() ? TopicTraits<T>::kName : o.topic;
     const std::string profile = o.profile.empty() ? TopicTraits<T>::kName : o.profile;
-    auto* topic = p.topic(topic_name, new typename TopicTraits<T>::PubSubType());
+    auto* topic = p.topic(topic_name, NewTypeSupport<T>(topic_name));
     std::string partition = o.partition;
     if (partition.empty() && TopicTraits<T>::kPerNode) partition = kAllNodesPartition;
     subscriber_ = p.subscriber(partition);
     eprosima::fastdds::dds::DataReaderQos qos;
     if (subscriber_->get_datareader_qos_from_profile(profile, qos) ==
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      ApplyMinDepth(qos.history(), o.min_depth);
       WidenResourceLimits(qos.resource_limits(), qos.history());
       reader_ = subscriber_->create_datareader(topic, qos);
     }

@@ -19,8 +19,8 @@ namespace meshsense {
 
 namespace {
 
-const char* const kServiceSections[] = {"ingest",  "fusion", "planner", "linkmon",
-                                        "gateway", "sim",    "mission", "probe"};
+const char* const kServiceSections[] = {"ingest", "fusion",  "planner", "linkmon", "record",
+                                        "replay", "gateway", "sim",     "mission", "probe"};
 
 uint64_t ResidentBytes() {
   std::ifstream statm("/proc/self/statm");

@@ -20,4 +20,5 @@ set_tests_properties(network.default_profile_stays_on_loopback PROPERTIES
 add_subdirectory(datapath)
 add_subdirectory(gateway)
 add_subdirectory(mission)
+add_subdirectory(record)
 add_subdirectory(security)

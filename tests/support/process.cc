@@ -22,6 +22,19 @@ extern char** environ;
 
 namespace meshsense::testing {
 
+std::string FindNode() {
+  const char* path = std::getenv("PATH");
+  std::istringstream dirs(path ? path : "/usr/bin:/usr/local/bin");
+  std::string dir;
+  while (std::getline(dirs, dir, ':')) {
+    for (const char* name : {"node", "nodejs"}) {
+      const std::string p = dir + "/" + name;
+      if (access(p.c_str(), X_OK) == 0) return p;
+    }
+  }
+  return "";
+}
+
 double NowS() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }

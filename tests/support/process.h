@@ -47,6 +47,9 @@ class Process {
 /// An AF_UNIX datagram socket that collects sd_notify messages.
 using NotifySocket = ::meshsense::NotifyListener;
 
+/// Node.js (node or nodejs on $PATH) for the interop tests; empty when not installed.
+std::string FindNode();
+
 /// Steady time in seconds.
 double NowS();
 

@@ -22,19 +22,6 @@ namespace {
 namespace mav = protocol::mavlink;
 using nlohmann::json;
 
-std::string FindNode() {
-  const char* path = std::getenv("PATH");
-  std::istringstream dirs(path ? path : "/usr/bin:/usr/local/bin");
-  std::string dir;
-  while (std::getline(dirs, dir, ':')) {
-    for (const char* name : {"node", "nodejs"}) {
-      const std::string p = dir + "/" + name;
-      if (access(p.c_str(), X_OK) == 0) return p;
-    }
-  }
-  return "";
-}
-
 class MavlinkInterop : public ::testing::Test {
  protected:
   void SetUp() override {
