@@ -17,7 +17,8 @@ MESHSENSE_PACKAGES=(
   iproute2 nftables util-linux procps iputils-ping   # emulated mesh (namespaces, drops), unshare, ping
   openssl                                            # DDS Security certificates
   clang-format clang libclang-rt-14-dev              # format check, libFuzzer
-  nodejs npm                                         # independent MAVLink implementation for interop tests
+  nodejs npm                                         # independent MAVLink and MCAP readers for interop tests
+  libzstd-dev                                        # MCAP chunk compression (meshsense-record)
 )
 
 log() { echo "[meshsense] $*" >&2; }
@@ -45,10 +46,12 @@ ensure_packages() {
 }
 
 ensure_npm_packages() {
-  # node-mavlink: the independent MAVLink 2 implementation the interop tests compare against.
+  # node-mavlink: the independent MAVLink 2 implementation the interop tests compare against;
+  # @mcap/* and @foxglove/omgidl-*: the MCAP readers and IDL decoder Foxglove uses.
   local dir="$ROOT/tests/interop"
   [ -f "$dir/package.json" ] || return 0
-  if [ ! -d "$dir/node_modules/node-mavlink" ]; then
+  if [ ! -d "$dir/node_modules/node-mavlink" ] || [ ! -d "$dir/node_modules/@mcap/core" ] ||
+    [ ! -d "$dir/node_modules/@foxglove/omgidl-serialization" ]; then
     log "installing npm packages for the interop tests"
     (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error >/dev/null 2>&1 ||
       npm install --no-audit --no-fund --loglevel=error >/dev/null)

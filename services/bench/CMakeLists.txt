@@ -1,4 +1,5 @@
 # meshsense-bench: Google Benchmark; names are fixed by CONTRACTS.md.
 meshsense_executable(meshsense-bench
-  SOURCES bench_models.cc bench_planning.cc bench_estimation.cc
-  DEPS meshsense::models meshsense::estimation meshsense::planning benchmark::benchmark benchmark::benchmark_main)
+  SOURCES bench_models.cc bench_planning.cc bench_estimation.cc bench_mcap.cc
+  DEPS meshsense::models meshsense::estimation meshsense::planning meshsense::record_core
+       meshsense::msg meshsense::idl_text benchmark::benchmark benchmark::benchmark_main)
