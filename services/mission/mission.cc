@@ -253,6 +253,7 @@ void Mission::MakeConfigs() {
     n["linkmon"]["position"].push_back(scenario_.base.x());
     n["linkmon"]["position"].push_back(scenario_.base.y());
     n["linkmon"]["position"].push_back(scenario_.base.z());
+    if (f_.record) n["record"]["output"] = out_ + "/mission.mcap";
     Overrides(&n, {"fusion", "linkmon"});
     nodes_[0].config = write("node-0", n);
   }
@@ -387,6 +388,7 @@ void Mission::StartNodes() {
   };
   svc(0, "fusion");
   svc(0, "linkmon");
+  if (f_.record) svc(0, "record");
   for (const auto& a : scenario_.aircraft) {
     svc(a.id, "gateway");
     svc(a.id, "ingest");
@@ -588,6 +590,7 @@ int Mission::Run() {
   }
   Progress(true);
   if (g_interrupted.load()) outcome = "interrupted";
+  if (f_.record) sup_->Stop("ground-record");  // mission.mcap complete before the report
   WriteReport(outcome);
   const int killed = sup_->StopAll(5.0);
   if (killed > 0) spdlog::warn("{} processes had to be killed", killed);
@@ -684,7 +687,13 @@ void Mission::WriteReport(const std::string& outcome) {
     if (f.value("fault", "") == "partition")
       in.partitions.emplace_back(f["t"].get<double>(),
                                  f["t"].get<double>() + f["duration_s"].get<double>());
-  const json report = BuildReport(in);
+  json report = BuildReport(in);
+  if (f_.record) {
+    std::error_code ec;
+    const auto bytes = fs::file_size(out_ + "/mission.mcap", ec);
+    report["recording"] = "mission.mcap";  // docs/operations.md: replay it with meshsense-replay
+    report["recording_bytes"] = ec ? 0 : bytes;
+  }
   std::ofstream(out_ + "/report.json") << report.dump(2) << "\n";
   std::ofstream(out_ + "/timeseries.json") << BuildTimeSeries(in).dump() << "\n";
   if (f_.soak) {

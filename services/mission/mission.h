@@ -23,6 +23,8 @@ struct MissionFlags {
   std::vector<std::string> faults;    ///< kill, partition, discovery
   std::string security = "scenario";  ///< on | off | scenario (the scenario's mission.security)
   bool keep_namespaces = false;
+  /// meshsense-record on the ground node writes every topic to <out>/mission.mcap (run only).
+  bool record = false;
 };
 
 /// Runs a mission; returns the process exit code. Errors before the mission starts throw.

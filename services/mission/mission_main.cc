@@ -38,6 +38,8 @@ int main(int argc, char** argv) {
   auto* r = app.add_subcommand("run", "run one mission and write report.json and pictures");
   common(r, run);
   r->add_option("--duration", run.duration_s, "sim seconds of flight (default: the scenario's)");
+  run.record = true;
+  r->add_flag("!--no-record", run.record, "do not record every topic to <out>/mission.mcap");
   auto* s = app.add_subcommand(
       "soak", "a long mission with faults injected on a seeded schedule; writes soak.json");
   common(s, soak);
