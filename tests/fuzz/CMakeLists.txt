@@ -8,7 +8,7 @@ option(MESHSENSE_FUZZ "build the libFuzzer targets (needs clang and libclang-rt)
 set(MESHSENSE_FUZZ_SECONDS 15 CACHE STRING "time bound of each fuzz test [s]")
 set(MESHSENSE_FUZZ_RUNS 300000 CACHE STRING "bound on the executions of each fuzz test")
 
-set(fuzz_targets receiver_line mavlink can_frame config scenario fusion_sample)
+set(fuzz_targets receiver_line mavlink can_frame config scenario fusion_sample mcap)
 
 # Is there a clang++ that links -fsanitize=fuzzer,address,undefined? (Debian: clang, libclang-rt-14-dev.)
 set(fuzz_skip "")

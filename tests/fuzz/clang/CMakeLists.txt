@@ -70,3 +70,11 @@ fuzz_target(fuzz_fusion_sample
 target_include_directories(fuzz_fusion_sample PRIVATE ${MESHSENSE_GEN_DIR} ${GEN})
 set_source_files_properties(${GEN}/types.cxx ${GEN}/measurement.cxx ${GEN}/estimate.cxx
                             ${GEN}/health.cxx PROPERTIES COMPILE_OPTIONS -w)
+
+# MCAP reader (meshsense-replay's input), with our writer for the round trip; zstd from Debian.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+fuzz_target(fuzz_mcap
+  SOURCES ${S}/tests/fuzz/targets/fuzz_mcap.cc ${S}/common/mcap/reader.cc
+          ${S}/common/mcap/writer.cc ${S}/common/io/crc32c.cc
+  LIBS PkgConfig::ZSTD)
