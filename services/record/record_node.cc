@@ -141,8 +141,9 @@ void RecordNode::Shutdown() {
     s_.health().Reject("write_errors", std::string("cannot close ") + path_ + ": " + e.what());
   }
   const auto& st = recorder_->statistics();
-  spdlog::info("recorded {} messages on {} channels, {} chunks, {} bytes to {}", st.message_count,
-               st.channel_count, st.chunk_count, recorder_->bytes_written(), path_);
+  spdlog::info("recorded {} messages on {} channels, {} chunks, {} bytes to {} ({} lost by DDS)",
+               st.message_count, st.channel_count, st.chunk_count, recorder_->bytes_written(),
+               path_, s_.health().Value("dds_samples_lost"));
 }
 
 }  // namespace meshsense::record
