@@ -285,6 +285,7 @@ void Mission::MakeConfigs() {
       const YAML::Node search = YAML::LoadFile(f_.scenario)["planner"]["search"];
       if (search && search.IsSequence()) c["search"] = YAML::Clone(search);
     }
+    if (f_.record) n["record"]["output"] = out_ + "/mission.mcap";
     Overrides(&n, {"fusion", "linkmon", "console"});
     nodes_[0].config = write("node-0", n);
   }
@@ -425,6 +426,7 @@ void Mission::StartNodes() {
     svc(0, "console");
     StartConsole();
   }
+  if (f_.record) svc(0, "record");
   for (const auto& a : scenario_.aircraft) {
     svc(a.id, "gateway");
     svc(a.id, "ingest");
@@ -654,6 +656,7 @@ int Mission::Run() {
   }
   Progress(true);
   if (g_interrupted.load()) outcome = "interrupted";
+  if (f_.record) sup_->Stop("ground-record");  // mission.mcap complete before the report
   WriteReport(outcome);
   const int killed = sup_->StopAll(5.0);
   console_forward_.reset();
@@ -769,7 +772,13 @@ void Mission::WriteReport(const std::string& outcome) {
     if (f.value("fault", "") == "partition")
       in.partitions.emplace_back(f["t"].get<double>(),
                                  f["t"].get<double>() + f["duration_s"].get<double>());
-  const json report = BuildReport(in);
+  json report = BuildReport(in);
+  if (f_.record) {
+    std::error_code ec;
+    const auto bytes = fs::file_size(out_ + "/mission.mcap", ec);
+    report["recording"] = "mission.mcap";  // docs/operations.md: replay it with meshsense-replay
+    report["recording_bytes"] = ec ? 0 : bytes;
+  }
   std::ofstream(out_ + "/report.json") << report.dump(2) << "\n";
   std::ofstream(out_ + "/timeseries.json") << BuildTimeSeries(in).dump() << "\n";
   if (f_.soak) {

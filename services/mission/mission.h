@@ -26,6 +26,8 @@ struct MissionFlags {
   /// --console [ADDR]: run meshsense-console on the ground node, reachable at ADDR on this
   /// machine ("": no console).
   std::string console;
+  /// meshsense-record on the ground node writes every topic to <out>/mission.mcap (run only).
+  bool record = false;
 };
 
 /// Runs a mission; returns the process exit code. Errors before the mission starts throw.

@@ -8,7 +8,7 @@ option(MESHSENSE_FUZZ "build the libFuzzer targets (needs clang and libclang-rt)
 set(MESHSENSE_FUZZ_SECONDS 15 CACHE STRING "time bound of each fuzz test [s]")
 set(MESHSENSE_FUZZ_RUNS 300000 CACHE STRING "bound on the executions of each fuzz test")
 
-set(fuzz_targets receiver_line mavlink can_frame config scenario fusion_sample)
+set(fuzz_targets receiver_line mavlink can_frame config scenario fusion_sample mcap)
 # One target per DDS topic type a service reads (deserialised with the generated type support,
 # then validation and the consumers' handling): a few seconds each, with seeds they write
 # themselves.

@@ -100,3 +100,11 @@ endforeach()
 fuzz_target(fuzz_fusion_sample
   SOURCES ${S}/tests/fuzz/targets/fuzz_fusion_sample.cc
   LIBS fuzz_consumers)
+
+# MCAP reader (meshsense-replay's input), with our writer for the round trip; zstd from Debian.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+fuzz_target(fuzz_mcap
+  SOURCES ${S}/tests/fuzz/targets/fuzz_mcap.cc ${S}/common/mcap/reader.cc
+          ${S}/common/mcap/writer.cc ${S}/common/io/crc32c.cc
+  LIBS PkgConfig::ZSTD)
