@@ -76,22 +76,6 @@ std::vector<double> ShiftedRates(const PlanRecord& plan, int64_t t_ns, int steps
   return out;
 }
 
-std::vector<PlannerConfig::SearchPrior> SearchPriorsFrom(const Config& c) {
-  std::vector<PlannerConfig::SearchPrior> out;
-  for (const Config& t : c.Sections("search")) {
-    PlannerConfig::SearchPrior sp;
-    sp.emitter_id = t.Require<uint32_t>("emitter_id");
-    const double sigma = t.GetInRange<double>("sigma_m", 300.0, 1.0, 1e5);
-    sp.prior.sensor = planning::Sensor::kRssi;
-    sp.prior.mean = planning::Vec4(t.Require<double>("x_m"), t.Require<double>("y_m"),
-                                   t.GetInRange<double>("kappa", 11.5, -200.0, 200.0),
-                                   t.GetInRange<double>("alpha", 3.5, 0.5, 10.0));
-    sp.prior.cov = planning::Vec4(sigma * sigma, sigma * sigma, 1e-7, 2e-4).asDiagonal();
-    out.push_back(sp);
-  }
-  return out;
-}
-
 PlannerCore::PlannerCore(PlannerConfig config) : c_(std::move(config)), link_(c_.link_prior) {}
 
 void PlannerCore::OnVehicleState(uint32_t id, const Observed& s) {

@@ -76,6 +76,7 @@ add_library(fuzz_consumers STATIC
   ${S}/services/planner/planner_core.cc ${S}/services/planner/planner_inputs.cc
   ${S}/common/planning/scenario.cc ${S}/common/planning/utility.cc
   ${S}/common/planning/full_mi.cc ${S}/common/planning/ga.cc ${S}/common/planning/planner.cc
+  ${S}/common/planning/roles.cc
   ${S}/services/gateway/gateway_core.cc
   ${S}/services/fusion/fusion_core.cc ${S}/services/fusion/seq_set.cc
   ${S}/common/estimation/estimator.cc ${S}/common/estimation/ukf.cc
