@@ -19,8 +19,9 @@ namespace meshsense {
 
 namespace {
 
-const char* const kServiceSections[] = {"ingest", "fusion",  "planner", "linkmon", "record", "replay",
-                                        "gateway", "sim",    "mission", "probe",   "console"};
+const char* const kServiceSections[] = {"ingest",  "fusion", "planner", "linkmon",
+                                        "record",  "replay", "gateway", "sim",
+                                        "mission", "probe",  "console"};
 
 uint64_t ResidentBytes() {
   std::ifstream statm("/proc/self/statm");
