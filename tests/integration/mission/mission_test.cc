@@ -74,8 +74,9 @@ TEST(Mission, TwoAircraftAtTenTimesOverTheEmulatedMeshConvergeRelayAndLoseNothin
   for (const char* k : {"id", "final_error_m", "rms_error_m", "final_nees"})
     EXPECT_TRUE(r["emitters"][0].contains(k)) << k;
 
-  // sim + (fusion, linkmon) on the ground + (gateway, ingest, planner, linkmon) per aircraft.
-  EXPECT_EQ(r["services"].value("processes", 0), 1 + 2 + 4 * 2);
+  // sim + (fusion, linkmon, record) on the ground + (gateway, ingest, planner, linkmon) per
+  // aircraft.
+  EXPECT_EQ(r["services"].value("processes", 0), 1 + 3 + 4 * 2);
   EXPECT_EQ(r["services"].value("restarts", -1), 0);
 
   // Nothing lost: every measurement taken is held by fusion once backfill has run.

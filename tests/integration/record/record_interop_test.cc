@@ -82,12 +82,31 @@ msg::Plan MakePlan(int i) {
   p.evaluations(1000 + i);
   p.priority(1);
   p.flags(i % 2);
+  for (int k = 0; k < 1 + i % 3; ++k) {
+    msg::RoleAssignment r;
+    r.vehicle_id(k + 1);
+    r.role(k % 2);
+    r.relay_index(k);
+    r.target(k == 2 ? 0xff : 0);
+    r.goal_x_m(400.5f * k);
+    r.goal_y_m(-12.25f);
+    p.formation().push_back(r);
+  }
+  p.formation_shares({1, static_cast<uint8_t>(i % 4)});
   return p;
 }
 json Expected(const msg::Plan& p) {
   json pred = json::array();
   for (const auto& pt : p.predicted())
     pred.push_back({{"x_m", pt.x_m()}, {"y_m", pt.y_m()}, {"psi_rad", pt.psi_rad()}});
+  json formation = json::array();
+  for (const auto& r : p.formation())
+    formation.push_back({{"vehicle_id", r.vehicle_id()},
+                         {"role", r.role()},
+                         {"relay_index", r.relay_index()},
+                         {"target", r.target()},
+                         {"goal_x_m", r.goal_x_m()},
+                         {"goal_y_m", r.goal_y_m()}});
   return {{"vehicle_id", p.vehicle_id()},
           {"stamp_ns", p.stamp_ns()},
           {"node_id", p.node_id()},
@@ -105,7 +124,9 @@ json Expected(const msg::Plan& p) {
           {"planning_time_s", p.planning_time_s()},
           {"evaluations", p.evaluations()},
           {"priority", p.priority()},
-          {"flags", p.flags()}};
+          {"flags", p.flags()},
+          {"formation", formation},
+          {"formation_shares", p.formation_shares()}};
 }
 
 msg::MeasurementBatch MakeBatch(int i) {
@@ -254,10 +275,15 @@ class RecordInterop : public ::testing::Test {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     ASSERT_GE(w.Matched(), 1) << dds::TopicTraits<T>::kName << ": the recorder never matched";
     auto& list = expected_[dds::TopicTraits<T>::kName];
+    const bool reliable =
+        w.get()->get_qos().reliability().kind == eprosima::fastdds::dds::RELIABLE_RELIABILITY_QOS;
     for (int i = 0; i < kPerTopic; ++i) {
       const T sample = make(i);
       ASSERT_TRUE(w.Write(sample));
       list.push_back(Expected(sample));
+      // A reliable keep-last-1 writer (Plan, TargetEstimate...) replaces a sample the recorder
+      // has not received yet: space those further apart, as a real publisher's are seconds apart.
+      if (reliable) std::this_thread::sleep_for(std::chrono::milliseconds(30));
       // Best-effort topics: a few hundred samples a second, as a mission publishes them (a burst
       // of keyed samples can overrun a best-effort reader's receive queue).
       std::this_thread::sleep_for(std::chrono::milliseconds(5));

@@ -222,7 +222,7 @@ struct Topic {
 static struct Topic topics[kTopics] = {
     TOPIC(VehicleState, vehicle_state, 1, 0, 0, 1), TOPIC(Plan, plan, 1, 1, 1, 1),
     TOPIC(RssiMeasurement, rssi, 1, 0, 0, 64),      TOPIC(BearingMeasurement, bearing, 1, 0, 0, 64),
-    TOPIC(BackfillRequest, backfill, 0, 1, 1, 1),   TOPIC(MeasurementBatch, batch, 1, 1, 0, 64),
+    TOPIC(BackfillRequest, backfill, 1, 1, 1, 1),   TOPIC(MeasurementBatch, batch, 1, 1, 0, 64),
     TOPIC(TargetEstimate, estimate, 0, 1, 1, 1),    TOPIC(Heartbeat, heartbeat, 1, 0, 0, 1),
     TOPIC(LinkStatus, link_status, 1, 1, 0, 1),     TOPIC(LinkModel, link_model, 0, 1, 1, 1),
     TOPIC(ServiceHealth, health, 1, 0, 0, 1),       TOPIC(SimClock, sim_clock, 0, 0, 0, 1),
