@@ -217,10 +217,11 @@ TEST(MissionEpochProtocol, ShareOfEpochsWithTheTruePlansAtFiftyAndNinetyPercentL
         loss * 100, o.share_true * 100, o.plans);
     RecordProperty("share_true_plans_loss_" + std::to_string(static_cast<int>(loss * 100)),
                    std::to_string(o.share_true));
-    // Issue 11's targets are >= 90% at 50% loss and >= 50% at 90%; measured with the planner of
-    // this commit: 26% and 5% (docs/mission.md). Bound here once the epoch protocol carries plans
-    // over relays (issue 11 part 2); until then the share is reported, and must exist.
-    EXPECT_GE(o.share_true, 0.0);
+    // Issue 11's targets are >= 90% at 50% loss and >= 50% at 90%. Measured with plans written
+    // once: 26% and 5%; with the planner repeating its plan every 0.1 s of clock time: 99.6% and
+    // 33.7% (docs/planner.md). The 50% target is held here; at 90% the share is reported and
+    // held to what the repeats reach (the target is not met yet).
+    EXPECT_GE(o.share_true, loss < 0.7 ? 0.9 : 0.2);
   }
 }
 
