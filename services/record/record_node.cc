@@ -79,7 +79,7 @@ RecordNode::RecordNode(Service& s, const RecordFlags& flags) : s_(s) {
     subs_.push_back(std::move(sub));
   }
   for (const char* k : {"messages_recorded", "bytes_written", "chunks_written", "unknown_partition",
-                        "write_errors", "dds_samples_lost"})
+                        "write_errors", "dds_samples_lost", "writers_matched"})
     s.health().Counter(k);
   s.loop().Every(s.clock(), 1.0, [this] { Report(); });
   spdlog::info("recording {} topics to {}", subs_.size(), path_);
@@ -120,13 +120,19 @@ void RecordNode::OnSample(Subscription& sub, const dds::RawSample& sample,
 void RecordNode::Report() {
   s_.health().Set("bytes_written", recorder_->bytes_written());
   s_.health().Set("chunks_written", recorder_->statistics().chunk_count);
-  uint64_t lost = 0;
+  uint64_t lost = 0, matched = 0;
   for (const auto& sub : subs_) {
     fdds::SampleLostStatus st;
     if (sub->reader->get()->get_sample_lost_status(st) == ReturnCode_t::RETCODE_OK)
       lost += static_cast<uint64_t>(st.total_count);
+    // A best-effort reader drops what a writer sends before the reader has matched it: the
+    // writers being recorded right now (a writer that sees the recorder may not be seen yet).
+    fdds::SubscriptionMatchedStatus m;
+    if (sub->reader->get()->get_subscription_matched_status(m) == ReturnCode_t::RETCODE_OK)
+      matched += static_cast<uint64_t>(std::max(0, m.current_count));
   }
   s_.health().Set("dds_samples_lost", lost);
+  s_.health().Set("writers_matched", matched);
 }
 
 void RecordNode::Shutdown() {

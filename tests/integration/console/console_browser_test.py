@@ -102,6 +102,12 @@ try:
     first_load = navigation()
     driver.get(url)
     load = navigation()
+    # The ellipses' sizes are sampled by the page itself from here on (every 50 ms, the largest
+    # per emitter and estimator kept): the first ellipse is often drawn before this test gets to
+    # it, and on a busy machine the one it first sees has already converged.
+    js("window.__largest = {}; setInterval(() => { for (const e of document.querySelectorAll("
+       "'ellipse.estimate[data-emitter]')) { const k = e.dataset.emitter + '/' + e.dataset.estimator; "
+       "window.__largest[k] = Math.max(window.__largest[k] || 0, +e.dataset.a); } }, 50);")
     fmt = lambda t: f"{t[0]:.0f} ms (connected {t[1]:.0f}, first byte {t[2]:.0f}, DOM content loaded {t[3]:.0f})"
     check(0 < first_load[0] < 5000, f"first page load of a fresh browser {fmt(first_load)} < 5000 ms")
     check(0 < load[0] < 1000, f"page load {fmt(load)} < 1000 ms")
@@ -136,12 +142,15 @@ try:
     e0 = wait_for("ellipse", ellipse, 30)
     check(bool(e0), f"an emitter ellipse is drawn: {e0}")
     def shrunk():
+        largest = js("return window.__largest[arguments[0] + '/' + arguments[1]] || null;", e0[0], e0[1])
         a = js("const e = document.querySelector(`ellipse.estimate[data-emitter='${arguments[0]}']"
                "[data-estimator='${arguments[1]}']`); return e ? +e.dataset.a : null;", e0[0], e0[1])
+        if largest is not None and largest > e0[2]:
+            e0[2] = largest
         return a if a is not None and a < 0.7 * e0[2] else None
     e1 = wait_for("shrink", shrunk, 40) if e0 else None
     check(bool(e1), f"emitter {e0 and e0[0]}'s {e0 and e0[1]} 2-sigma ellipse shrank: "
-                    f"{e0 and e0[2]} m -> {e1} m")
+                    f"{e0 and round(e0[2], 1)} m (the largest drawn) -> {e1} m")
 
     # SIGKILL the ground station's link monitor and keep it down (the mission's supervisor
     # restarts it, as systemd would) until its row turns red.

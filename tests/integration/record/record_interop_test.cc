@@ -268,12 +268,24 @@ void ExpectSame(const json& got, const json& want, const std::string& where) {
 class RecordInterop : public ::testing::Test {
  protected:
   template <class T, class Make>
-  void Publish(dds::Participant& p, Make make) {
-    dds::Writer<T> w(p);
+  void Publish(dds::Participant& p, HealthWatch& health, Make make) {
+    writers_.push_back(std::make_shared<dds::Writer<T>>(p));  // alive to the end: counts only rise
+    auto& w = *std::static_pointer_cast<dds::Writer<T>>(writers_.back());
     const double deadline = NowS() + 20;
     while (w.Matched() < 1 && NowS() < deadline)
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     ASSERT_GE(w.Matched(), 1) << dds::TopicTraits<T>::kName << ": the recorder never matched";
+    // The writer seeing the recorder's reader is half of discovery: a best-effort reader drops
+    // what arrives before it has matched the writer, so wait for the recorder's side too.
+    const uint64_t want_matched = base_matched_ + writers_.size();
+    ASSERT_TRUE(health.WaitFor(
+        "record",
+        [&](const auto& c) {
+          return c.count("writers_matched") && c.at("writers_matched") >= want_matched;
+        },
+        20))
+        << dds::TopicTraits<T>::kName << ": the recorder matched "
+        << health.Get("record", "writers_matched") << " writers of " << want_matched;
     auto& list = expected_[dds::TopicTraits<T>::kName];
     const bool reliable =
         w.get()->get_qos().reliability().kind == eprosima::fastdds::dds::RELIABLE_RELIABILITY_QOS;
@@ -288,10 +300,12 @@ class RecordInterop : public ::testing::Test {
       // of keyed samples can overrun a best-effort reader's receive queue).
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
-    // Reliable topics: delivered before the writer goes (best effort: the recorder's reader
-    // keeps 4096, and counts below tell if anything was lost).
+    // Reliable topics: delivered before the next topic starts (best effort: the recorder's
+    // reader keeps 4096, and counts below tell if anything was lost).
     w.get()->wait_for_acknowledgments({5, 0});
   }
+  std::vector<std::shared_ptr<void>> writers_;
+  uint64_t base_matched_ = 0;  // the recorder's own ServiceHealth writer
   std::map<std::string, std::vector<json>> expected_;
 };
 
@@ -319,12 +333,22 @@ TEST_F(RecordInterop, NpmMcapReadersReadEveryRecordAndDecodeEveryFieldAsPublishe
   o.name = "record-interop-test";
   dds::Participant p(o);
   HealthWatch health(p);
-  Publish<msg::VehicleState>(p, MakeState);
-  Publish<msg::Plan>(p, MakePlan);
-  Publish<msg::MeasurementBatch>(p, MakeBatch);
-  Publish<msg::ServiceHealth>(p, MakeHealth);
-  Publish<msg::TargetEstimate>(p, MakeEstimate);
-  Publish<msg::SimClock>(p, MakeClock);
+  // The recorder records its own ServiceHealth: once it has, that writer is matched.
+  ASSERT_TRUE(health.WaitFor(
+      "record",
+      [](const auto& c) {
+        return c.count("writers_matched") && c.at("writers_matched") >= 1 &&
+               c.count("messages_recorded") && c.at("messages_recorded") >= 1;
+      },
+      20))
+      << recorder.Log();
+  base_matched_ = health.Get("record", "writers_matched");
+  Publish<msg::VehicleState>(p, health, MakeState);
+  Publish<msg::Plan>(p, health, MakePlan);
+  Publish<msg::MeasurementBatch>(p, health, MakeBatch);
+  Publish<msg::ServiceHealth>(p, health, MakeHealth);
+  Publish<msg::TargetEstimate>(p, health, MakeEstimate);
+  Publish<msg::SimClock>(p, health, MakeClock);
   const uint64_t total = expected_.size() * kPerTopic;
   ASSERT_TRUE(health.WaitFor(
       "record",
@@ -334,6 +358,7 @@ TEST_F(RecordInterop, NpmMcapReadersReadEveryRecordAndDecodeEveryFieldAsPublishe
       20))
       << "recorded " << health.Get("record", "messages_recorded") << " of " << total;
   EXPECT_EQ(recorder.Stop(), 0) << recorder.Log();
+  writers_.clear();  // before their participant
 
   // The npm readers.
   const std::string out = dir + "/decoded.json";
