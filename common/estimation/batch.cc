@@ -473,6 +473,37 @@ struct LmRun {
   std::unique_ptr<ceres::Problem> problem;
   ceres::Solver::Summary summary;
 };
+
+// Gauss-Newton steps on the n residuals (and the prior's), taken without a cost test: next to the
+// minimum the cost changes less than its own rounding, so a trust-region method stops wherever
+// that first happens; these stop where the gradient vanishes, a point of the problem, not of the
+// path to it. Returns the steps taken; none when a step would be large or touch the path-loss
+// bounds (the solver's result stands).
+int GaussNewtonPolish(const RssiBatchCost& cost, const Mat4* prior_info, const Vec4& prior_mean,
+                      double alpha_min, double alpha_max, Vec4* x) {
+  constexpr int kMaxSteps = 8;
+  int steps = 0;
+  while (steps < kMaxSteps) {
+    Mat4 h;
+    Vec4 g;
+    cost.NormalEquations(x->data(), &h, &g, nullptr);
+    if (prior_info) {
+      h += *prior_info;
+      g += *prior_info * (*x - prior_mean);
+    }
+    const Eigen::LDLT<Mat4> ldlt(h);
+    if (ldlt.info() != Eigen::Success) break;
+    const Vec4 dx = -ldlt.solve(g);
+    const Vec4 next = *x + dx;
+    if (!next.allFinite() || dx.head<2>().norm() > 1.0 || next[3] <= alpha_min ||
+        next[3] >= alpha_max)
+      break;
+    *x = next;
+    ++steps;
+    if (dx.head<2>().norm() < 1e-10) break;
+  }
+  return steps;
+}
 }  // namespace
 
 BatchSummary BatchSmoother::Solve() {
@@ -512,7 +543,7 @@ BatchSummary BatchSmoother::Solve() {
     prior_sqrt_info = llt.matrixL().solve(Mat4::Identity());
   }
 
-  const auto run_from = [&](const Vec4& start) {
+  const auto run_from = [&](const Vec4& start, BatchShape shape) {
     auto r = std::make_unique<LmRun>();
     r->x = start;
     r->x[3] = std::clamp(r->x[3], options_.alpha_min, options_.alpha_max);
@@ -523,17 +554,17 @@ BatchSummary BatchSmoother::Solve() {
     r->problem = std::make_unique<ceres::Problem>(popt);
     ceres::Problem& problem = *r->problem;
     double* x = r->x.data();
-    if (options_.shape == BatchShape::kCompressed && n > 0) {
+    if (shape == BatchShape::kCompressed && n > 0) {
       auto* cost = new RssiCompressedCost(sx_.data(), sy_.data(), sz_.data(), z_.data(), w_.data(),
                                           n, options_.loss, options_.loss_scale);
       r->compressed = cost;
       problem.AddResidualBlock(cost, nullptr, x);
-    } else if (options_.shape == BatchShape::kDenseBlock && n > 0) {
+    } else if (shape == BatchShape::kDenseBlock && n > 0) {
       auto* cost = new RssiBatchCost(sx_.data(), sy_.data(), sz_.data(), z_.data(), w_.data(), n,
                                      options_.loss, options_.loss_scale);
       r->dense = cost;
       problem.AddResidualBlock(cost, nullptr, x);
-    } else if (options_.shape == BatchShape::kPerMeasurement) {
+    } else if (shape == BatchShape::kPerMeasurement) {
       for (int i = 0; i < n; ++i) {
         ceres::LossFunction* loss = nullptr;
         if (options_.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options_.loss_scale);
@@ -560,7 +591,7 @@ BatchSummary BatchSmoother::Solve() {
     return a->summary.final_cost < b->summary.final_cost;
   };
 
-  std::unique_ptr<LmRun> best = run_from(x0);
+  std::unique_ptr<LmRun> best = run_from(x0, options_.shape);
   out.starts = 1;
   out.initial_cost = best->summary.initial_cost;
   const auto misfit = [&](const LmRun& r) { return n > 0 ? 2.0 * r.summary.final_cost / n : 0.0; };
@@ -570,14 +601,28 @@ BatchSummary BatchSmoother::Solve() {
     searched_n_ = static_cast<size_t>(n);
     out.searched = true;
     for (const Vec4& s : GridStarts(options_.search_starts)) {
-      std::unique_ptr<LmRun> r = run_from(s);
+      std::unique_ptr<LmRun> r = run_from(s, options_.shape);
       ++out.starts;
       if (better(r, best)) best = std::move(r);
     }
   }
 
+  const int iterations = static_cast<int>(best->summary.iterations.size());
+  int polish_iterations = 0;
+  if (options_.polish && n > 0 && best->summary.IsSolutionUsable() && best->x.allFinite()) {
+    // On one residual per measurement: the compressed block's sums cancel to ~1e-9 of the cost,
+    // which leaves the flattest direction (position traded against kappa and alpha) undetermined
+    // to micrometres; the normal equations of the n residuals are not.
+    const RssiBatchCost full(sx_.data(), sy_.data(), sz_.data(), z_.data(), w_.data(), n,
+                             options_.loss, options_.loss_scale);
+    const Mat4 prior_info = prior_sqrt_info.transpose() * prior_sqrt_info;
+    polish_iterations =
+        GaussNewtonPolish(full, options_.use_prior ? &prior_info : nullptr, prior_mean_,
+                          options_.alpha_min, options_.alpha_max, &best->x);
+  }
+
   const ceres::Solver::Summary& summary = best->summary;
-  out.iterations = static_cast<int>(summary.iterations.size());
+  out.iterations = iterations + polish_iterations;
   out.final_cost = summary.final_cost;
   out.message = summary.message;
   if (!summary.IsSolutionUsable() || !best->x.allFinite()) {

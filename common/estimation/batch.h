@@ -42,6 +42,11 @@ struct BatchOptions {
   double function_tolerance = 1e-8;
   double gradient_tolerance = 1e-10;
   double parameter_tolerance = 1e-8;
+  /// Ends every solve at the minimum itself, not where a run from this start stopped: a last run
+  /// on one residual per measurement and Gauss-Newton steps to the gradient's zero, so the same
+  /// measurements give the same estimate (measured 1e-13 m) whatever solves came before (a
+  /// replayed recording, a restarted fusion). Near the minimum it takes 2-5 iterations.
+  bool polish = true;
   bool compute_covariance = true;
   /// Global search against wrong local minima (an RSSI fit far from the truth can sit on the wrong
   /// side of a range ring): on a hexagonal grid of positions around the sensors, kappa and alpha

@@ -61,9 +61,9 @@ void BatchWorker::Run() {
     bool first = false;
     if (!smoother) {
       smoother = std::make_unique<estimation::BatchSmoother>(options_);
-      smoother->SetPrior(job.prior_mean);
       first = true;
     }
+    smoother->SetPrior(job.prior_mean);  // moves when an earlier measurement arrives late
     for (const auto& m : job.added) smoother->Add(m);
     if (first && job.guess) smoother->SetInitialGuess(*job.guess);
     BatchResult r;

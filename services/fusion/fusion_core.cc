@@ -217,10 +217,13 @@ void FusionCore::Apply(const io::SampleRecord& r, int64_t steady_ns) {
   ++(r.status == SampleStatus::kLate ? veh.late : veh.live);
   Emitter& e = *FindOrCreateEmitter(r.emitter_id);
   const estimation::RssiMeasurement m = ToMeasurement(r);
-  if (e.total == 0)
-    // Truth is unknown: start at the first measuring aircraft's position (MODELS.md, thesis
-    // ch. 5.1.1: "from the sensing aircraft within the detection range").
+  const std::tuple<int64_t, uint32_t, uint64_t> key{r.stamp_ns, r.vehicle_id, r.seq};
+  if (e.total == 0 || key < e.prior_key) {
+    // Truth is unknown: start at the measuring aircraft's position (docs/estimation.md, thesis
+    // ch. 5.1.1: "from the sensing aircraft within the detection range"), the earliest one's.
     e.prior_mean = estimation::Vec4(r.x_m, r.y_m, options_.prior_kappa_dbm, options_.prior_alpha);
+    e.prior_key = key;
+  }
   ++e.total;
   e.newest_ns = std::max(e.newest_ns, r.stamp_ns);
   e.pending.push_back(m);

@@ -13,6 +13,7 @@
 #include <string>
 #include <unordered_map>
 #include <unordered_set>
+#include <tuple>
 #include <vector>
 
 #include "common/estimation/estimator.h"
@@ -171,7 +172,10 @@ class FusionCore {
     uint64_t late = 0;
     bool dirty = false;
     int64_t last_publish_steady_ns = 0;
+    // The batch prior's mean: the position of the earliest measurement held (stamp, then vehicle
+    // and seq), a function of the measurements, not of the order they arrived in.
     estimation::Vec4 prior_mean = estimation::Vec4::Zero();
+    std::tuple<int64_t, uint32_t, uint64_t> prior_key{0, 0, 0};
     std::vector<estimation::RssiMeasurement> pending;  // for the next batch job
     bool late_pending = false;
     int64_t last_late_steady_ns = 0;

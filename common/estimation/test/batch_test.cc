@@ -351,5 +351,27 @@ TEST(BatchSmoother, RankDeficientCovarianceFallsBack) {
   EXPECT_EQ(s.status, Status::kRankDeficient);
 }
 
+// Replay determinism rests on this: the batch estimate is a function of the measurements, not of
+// the solves that ran before (their timing differs between a mission and its replay).
+TEST(BatchSmoother, EstimateDoesNotDependOnTheSolvesBefore) {
+  for (uint64_t seed : {21u, 22u, 23u}) {
+    const auto ms = Flight(models::kSigmaDb, seed, 240);
+    BatchSmoother once, incremental;
+    once.SetPrior(Vec4(-300, 200, 11.5, 3.5));
+    incremental.SetPrior(Vec4(-300, 200, 11.5, 3.5));
+    for (size_t i = 0; i < ms.size(); ++i) {
+      once.Add(ms[i]);
+      incremental.Add(ms[ms.size() - 1 - i]);  // another arrival order too
+      if (i % 97 == 40) incremental.Solve();
+    }
+    const BatchSummary a = once.Solve(), b = incremental.Solve();
+    ASSERT_EQ(a.status, Status::kOk) << a.message;
+    ASSERT_EQ(b.status, Status::kOk) << b.message;
+    const double d = (a.mean - b.mean).head<2>().norm();
+    std::printf("seed %llu: %d measurements, estimates %.3g m apart\n",
+                static_cast<unsigned long long>(seed), a.measurements, d);
+    EXPECT_LT(d, 1e-9) << "seed " << seed;  // measured 1e-14 to 3e-11 m
+  }
+}
 }  // namespace
 }  // namespace meshsense::estimation

@@ -3,10 +3,10 @@
 // recording's measurement topics replayed by meshsense-replay into a fresh fusion with no aircraft
 // (no ingest) running. The fresh fusion must hold exactly the recorded measurements (its final
 // batch estimate of every emitter uses the same count) and that estimate must equal the one
-// recorded in the file. The issue asks 1e-6 m; measured 0.5-2.2 mm: fusion's batch solve starts
-// from the previous solve's solution (or the UKF mean), and when the intermediate solves run
-// depends on timing, so Levenberg-Marquardt stops (tolerance 1e-8) at slightly different points.
-// Bit-for-bit equality needs a final solve from a fixed start in fusion; until then 1 cm.
+// recorded in the file, to 1e-6 m. That holds because fusion's batch estimate is a function of
+// the measurements alone: the prior sits at the earliest measurement's position (not the first to
+// arrive) and every solve ends with a polish to machine precision, so the solves that ran before
+// (which depend on timing) do not show in the result.
 
 #include <cmath>
 #include <cstring>
@@ -157,7 +157,7 @@ TEST(record_replay, ReplayedMeasurementsIntoAFreshFusionGiveTheRecordedFinalBatc
     std::printf("emitter %u: recorded batch (%.6f, %.6f), replayed (%.6f, %.6f), %.3g m apart\n",
                 id, r.mean()[0], r.mean()[1], b->mean()[0], b->mean()[1], d);
     EXPECT_EQ(b->measurements(), r.measurements()) << "emitter " << id;
-    EXPECT_LT(d, 1e-2) << "emitter " << id;
+    EXPECT_LT(d, 1e-6) << "emitter " << id;
   }
   EXPECT_EQ(fresh.fusion->Stop(), 0) << fresh.fusion->Log();
   std::filesystem::remove_all(dir);
