@@ -3,7 +3,7 @@
 # codecs are in common/protocol.
 meshsense_library(autopilot
   SOURCES channel.cc mavlink_link.cc can_link.cc
-  PUBLIC_DEPS meshsense::protocol meshsense::util)
+  PUBLIC_DEPS meshsense::protocol meshsense::io meshsense::util)
 
 meshsense_test(can_frames_transport_test
   SOURCES test/can_frames_transport_test.cc

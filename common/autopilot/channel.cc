@@ -1,4 +1,5 @@
 #include "common/autopilot/channel.h"
+#include "common/io/serial.h"
 
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -12,7 +13,6 @@
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
-#include <termios.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -48,80 +48,34 @@ bool ParseAddress(const std::string& text, sockaddr_in* out, std::string* error)
   return true;
 }
 
-speed_t BaudConstant(int baud) {
-  switch (baud) {
-    case 9600:
-      return B9600;
-    case 19200:
-      return B19200;
-    case 38400:
-      return B38400;
-    case 57600:
-      return B57600;
-    case 115200:
-      return B115200;
-    case 230400:
-      return B230400;
-    case 460800:
-      return B460800;
-    case 921600:
-      return B921600;
-    case 1500000:
-      return B1500000;
-    default:
-      return B0;
-  }
-}
-
-void MakeRaw(int fd, int baud) {
-  termios t{};
-  if (tcgetattr(fd, &t) != 0) return;
-  cfmakeraw(&t);
-  t.c_cflag |= CLOCAL | CREAD;
-  // VMIN 1: with O_NONBLOCK an empty line reads as EAGAIN, so a 0 from read() means hang-up.
-  t.c_cc[VMIN] = 1;
-  t.c_cc[VTIME] = 0;
-  const speed_t s = BaudConstant(baud);
-  if (s != B0) {
-    cfsetispeed(&t, s);
-    cfsetospeed(&t, s);
-  }
-  tcsetattr(fd, TCSANOW, &t);
-}
-
 class SerialChannel final : public ByteChannel {
  public:
   SerialChannel(std::string device, int baud) : device_(std::move(device)), baud_(baud) {}
   ~SerialChannel() override { Close(); }
+  // One serial port for the receiver and the autopilot (common/io/serial.h): raw mode at a
+  // supported rate (anything else fails the open: the gateway's config refuses it first),
+  // exclusive, and the bytes buffered before the open discarded.
   bool Open(std::string* error) override {
     Close();
-    fd_ = ::open(device_.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
-    if (fd_ < 0) {
-      *error = Errno("cannot open " + device_);
-      return false;
-    }
-    MakeRaw(fd_, baud_);
-    tcflush(fd_, TCIFLUSH);  // stale bytes from before we were here
+    if (!port_.Open(device_, baud_, error)) return false;
+    port_.FlushInput();
     return true;
   }
-  void Close() override {
-    if (fd_ >= 0) ::close(fd_);
-    fd_ = -1;
-  }
-  bool is_open() const override { return fd_ >= 0; }
-  int fd() const override { return fd_; }
+  void Close() override { port_.Close(); }
+  bool is_open() const override { return port_.is_open(); }
+  int fd() const override { return port_.fd(); }
   ssize_t Read(uint8_t* buf, size_t n) override {
-    if (fd_ < 0) return -1;
-    const ssize_t r = ::read(fd_, buf, n);
+    if (!port_.is_open()) return -1;
+    const ssize_t r = ::read(port_.fd(), buf, n);
     if (r > 0) return r;
     if (r < 0 && (errno == EAGAIN || errno == EINTR)) return 0;
     return -1;  // 0: hang-up (EOF); EIO: the other side of a pty went away
   }
   bool Write(const uint8_t* data, size_t n) override {
-    if (fd_ < 0) return false;
+    if (!port_.is_open()) return false;
     size_t done = 0;
     while (done < n) {
-      const ssize_t w = ::write(fd_, data + done, n - done);
+      const ssize_t w = ::write(port_.fd(), data + done, n - done);
       if (w > 0) {
         done += static_cast<size_t>(w);
         continue;
@@ -136,7 +90,7 @@ class SerialChannel final : public ByteChannel {
  private:
   std::string device_;
   int baud_;
-  int fd_ = -1;
+  io::SerialPort port_;
 };
 
 class UdpChannel final : public ByteChannel {
@@ -451,8 +405,14 @@ bool OpenPty(Pty* out, std::string* error) {
     *error = Errno("openpty");
     return false;
   }
-  MakeRaw(s, 0);
-  MakeRaw(m, 0);
+  // Raw both ways (a pseudo-terminal has no real rate: any supported one).
+  if (!io::MakeRaw(s, 115200)) {
+    *error = Errno("cannot make the pseudo-terminal raw");
+    ::close(m);
+    ::close(s);
+    return false;
+  }
+  io::MakeRaw(m, 115200);  // the master's settings are the pair's; the slave's call decided
   SetNonBlocking(m);
   fcntl(s, F_SETFD, FD_CLOEXEC);
   out->master = m;

@@ -2,7 +2,7 @@
 # (a checksum per record, batched fsync, torn-tail detection and cut). No DDS.
 meshsense_library(io
   SOURCES crc32c.cc journal.cc serial.cc
-  PUBLIC_DEPS Threads::Threads)
+  PUBLIC_DEPS meshsense::util Threads::Threads)
 
 meshsense_test(io_test
   SOURCES test/journal_test.cc test/serial_test.cc

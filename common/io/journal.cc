@@ -15,6 +15,7 @@
 #include <stdexcept>
 
 #include "common/io/crc32c.h"
+#include "common/util/thread.h"
 
 namespace meshsense::io {
 
@@ -110,7 +111,8 @@ Journal::Journal(JournalOptions options, const RecordFn& on_record) : options_(s
   end_ = written_end_;
   flushed_ = synced_ = written_end_;
   queue_.reserve(64 * 1024);
-  if (options_.sync_interval_s > 0) sync_thread_ = std::thread([this] { SyncThread(); });
+  if (options_.sync_interval_s > 0)
+    sync_thread_ = StartThread("journal-sync", ThreadPolicy::kExit, [this] { SyncThread(); });
 }
 
 Journal::~Journal() {

@@ -17,9 +17,14 @@
 
 namespace meshsense {
 
+/// The bound of ServiceHealth.counters (idl/health.idl): every counter a service has fits, the
+/// last slot being `counters_overflow` should a service ever create more (then counted there).
+inline constexpr size_t kMaxCounters = 256;
+
 class Health {
  public:
-  /// A counter by name (<= 31 characters), created at zero on first use. The reference is stable.
+  /// A counter by name (cut to 31 characters), created at zero on first use. The reference is
+  /// stable. Past kMaxCounters - 1 names, new names share `counters_overflow` (logged once).
   std::atomic<uint64_t>& Counter(const std::string& name);
   /// Increments counter `kind` and logs `message` (rate-limited per kind).
   void Reject(const std::string& kind, const std::string& message);
@@ -29,6 +34,8 @@ class Health {
   msg::ServiceState state() const;
   /// Snapshot of all counters in creation order.
   std::vector<std::pair<std::string, uint64_t>> Counters() const;
+  /// Writes every counter into a ServiceHealth sample (all fit: see kMaxCounters).
+  void FillCounters(msg::ServiceHealth* h) const;
   uint64_t Value(const std::string& name) const;
   std::string detail() const;
 

@@ -14,6 +14,7 @@
 #include "common/dds/endpoint.h"
 #include "common/dds/sim_clock.h"
 #include "common/util/log.h"
+#include "common/util/thread.h"
 
 namespace meshsense {
 
@@ -62,11 +63,25 @@ Service::Service(const ServiceSpec& spec, Config config, uint32_t node_id, std::
     clock_ = std::make_unique<SystemClock>();
   }
   started_steady_ns_ = SteadyNowNs();
+  health_.Counter("thread_exceptions");
+  // Every service thread started with StartThread reports here (common/util/thread.h).
+  SetThreadFailureHandler([this](const std::string& thread, const std::string& what, bool fatal) {
+    health_.Reject("thread_exceptions",
+                   "thread " + thread + ": " + what + (fatal ? "" : " (restarting it)"));
+    if (fatal) Fail("thread " + thread + " failed: " + what);
+  });
 }
 
 Service::~Service() {
   health_stop_.store(true);
   if (health_thread_.joinable()) health_thread_.join();
+  SetThreadFailureHandler({});
+}
+
+void Service::Fail(const std::string& why) {
+  if (!failed_.exchange(true)) spdlog::critical("{}: stopping with exit status 1", why);
+  health_.SetState(msg::STATE_STOPPING, why.substr(0, 127));
+  loop_.Stop();
 }
 
 dds::Participant& Service::participant() {
@@ -96,7 +111,9 @@ bool Service::WaitForClock(double timeout_s) {
 void Service::Start() {
   if (health_.state() == msg::STATE_STARTING) health_.SetState(msg::STATE_OK);
   if (sd_watchdog_enabled(0, &watchdog_usec_) <= 0) watchdog_usec_ = 0;
-  health_thread_ = std::thread([this] { HealthThread(); });
+  health_thread_ = StartThread(
+      "health", ThreadPolicy::kRestart, [this] { HealthThread(); },
+      [this] { return health_stop_.load(); });
   sd_notify(0, "READY=1\nSTATUS=running");
   spdlog::info("meshsense-{} {} started (node {}, config {})", spec_.name, MESHSENSE_VERSION,
                node_id_, config_file_.empty() ? "<defaults>" : config_file_);
@@ -133,15 +150,7 @@ void Service::HealthThread() {
       h.detail(health_.detail().substr(0, 127));
       h.uptime_s(static_cast<double>(now - started_steady_ns_) * 1e-9);
       h.rss_bytes(ResidentBytes());
-      auto counters = health_.Counters();
-      h.counters().clear();
-      for (const auto& [name, value] : counters) {
-        if (h.counters().size() >= 32) break;
-        msg::Counter c;
-        c.name(name);
-        c.value(value);
-        h.counters().push_back(c);
-      }
+      health_.FillCounters(&h);
       writer->Write(h);
       next_health += period_ns;
       if (next_health < now) next_health = now + period_ns;
@@ -216,6 +225,7 @@ int ServiceMain(int argc, char** argv, const ServiceSpec& spec,
     if (node) node->Shutdown();
     // The node owns the readers the loop watches: detach them before the node goes.
     service->loop().DetachAll();
+    if (service->failed()) rc = 1;
   } catch (const ConfigError& e) {
     std::cerr << program << ": " << e.what() << std::endl;
     rc = 2;

@@ -80,6 +80,11 @@ class Service {
   /// or `timeout_s` of wall time passed. Only needed with `clock: sim`.
   bool WaitForClock(double timeout_s);
 
+  /// Stops the service with exit status 1 (a thread it cannot run without failed: systemd or
+  /// the mission's supervisor restarts it). Any thread.
+  void Fail(const std::string& why);
+  bool failed() const { return failed_.load(); }
+
   // Used by ServiceMain.
   void Start();
   void RunLoop();
@@ -101,6 +106,7 @@ class Service {
   dds::Loop loop_;
   std::thread health_thread_;
   std::atomic<bool> health_stop_{false};
+  std::atomic<bool> failed_{false};
   double health_period_s_ = 1.0;
   int64_t started_steady_ns_ = 0;
   uint64_t watchdog_usec_ = 0;

@@ -4,6 +4,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/util/thread.h"
 #include "services/console/assets.h"
 
 namespace meshsense::console {
@@ -128,7 +129,8 @@ ConsoleNode::ConsoleNode(Service& s)
   if (!http_->bind_to_port(listen_.host, listen_.port))
     throw std::runtime_error("cannot listen on " + listen +
                              " (address in use, or not an address of this machine)");
-  http_thread_ = std::thread([this] { http_->listen_after_bind(); });
+  http_thread_ =
+      StartThread("console-http", ThreadPolicy::kExit, [this] { http_->listen_after_bind(); });
   spdlog::info("console on http://{}:{}/", listen_.host, listen_.port);
 }
 

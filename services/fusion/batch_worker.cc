@@ -4,13 +4,21 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <exception>
+
+#include "common/util/thread.h"
 
 namespace meshsense::fusion {
 
 BatchWorker::BatchWorker(const estimation::BatchOptions& options, std::function<void()> on_result,
                          int nice_increment)
     : options_(options), on_result_(std::move(on_result)), nice_(nice_increment) {
-  thread_ = std::thread([this] { Run(); });
+  thread_ = StartThread(
+      "fusion-batch", ThreadPolicy::kRestart, [this] { Run(); },
+      [this] {
+        std::lock_guard<std::mutex> lock(mutex_);
+        return stop_;
+      });
 }
 
 BatchWorker::~BatchWorker() {
@@ -57,21 +65,20 @@ void BatchWorker::Run() {
     lock.unlock();
 
     const auto t0 = std::chrono::steady_clock::now();
-    auto& smoother = smoothers_[job.emitter_id];
-    bool first = false;
-    if (!smoother) {
-      smoother = std::make_unique<estimation::BatchSmoother>(options_);
-      first = true;
-    }
-    smoother->SetPrior(job.prior_mean);  // moves when an earlier measurement arrives late
-    for (const auto& m : job.added) smoother->Add(m);
-    if (first && job.guess) smoother->SetInitialGuess(*job.guess);
     BatchResult r;
     r.emitter_id = job.emitter_id;
-    r.summary = smoother->Solve();
-    r.measurements = smoother->size();
     r.late = job.late;
     r.newest_stamp_ns = job.newest_stamp_ns;
+    try {
+      Solve(job, &r);
+    } catch (const std::exception& e) {
+      // A failed solve is this job's, not the worker's: counted, the emitter keeps its last
+      // estimate (kNumericalFailure is never published), the next job solves again.
+      r.summary.status = estimation::Status::kNumericalFailure;
+      r.summary.message = std::string("exception: ") + e.what();
+      ReportThreadException("fusion-batch",
+                            "emitter " + std::to_string(job.emitter_id) + ": " + e.what());
+    }
     r.solve_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     lock.lock();
@@ -81,6 +88,20 @@ void BatchWorker::Run() {
     if (on_result_) on_result_();
     lock.lock();
   }
+}
+
+void BatchWorker::Solve(const BatchJob& job, BatchResult* r) {
+  auto& smoother = smoothers_[job.emitter_id];
+  bool first = false;
+  if (!smoother) {
+    smoother = std::make_unique<estimation::BatchSmoother>(options_);
+    first = true;
+  }
+  smoother->SetPrior(job.prior_mean);  // moves when an earlier measurement arrives late
+  for (const auto& m : job.added) smoother->Add(m);
+  if (first && job.guess) smoother->SetInitialGuess(*job.guess);
+  r->summary = smoother->Solve();
+  r->measurements = smoother->size();
 }
 
 }  // namespace meshsense::fusion

@@ -55,6 +55,7 @@ class BatchWorker {
   size_t running_ = 0;
   bool stop_ = false;
   std::map<uint32_t, std::unique_ptr<estimation::BatchSmoother>> smoothers_;  // worker only
+  void Solve(const BatchJob& job, BatchResult* r);  // on the worker thread
   std::thread thread_;
 };
 

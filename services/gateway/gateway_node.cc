@@ -1,4 +1,6 @@
 #include "services/gateway/gateway_node.h"
+#include "common/io/serial.h"
+#include "common/util/thread.h"
 
 #include <poll.h>
 
@@ -67,6 +69,8 @@ GatewayConfig GatewayConfig::FromConfig(const Config& g, uint32_t node_id) {
   const Config serial = g.Section("serial");
   c.serial_device = serial.Get<std::string>("device", c.serial_device);
   c.serial_baud = serial.GetInRange<int>("baud", 57600, 1200, 4000000);
+  if (!io::IsSupportedBaud(c.serial_baud))
+    serial.Fail("baud", "is not a standard termios rate (9600, 57600, 115200, 921600, ...)");
   const Config udp = g.Section("udp");
   c.udp_local = udp.Get<std::string>("local", c.udp_local);
   c.udp_remote = udp.Get<std::string>("remote", "");
@@ -121,7 +125,7 @@ GatewayNode::GatewayNode(Service& s)
   spdlog::info("vehicle {} ({}), autopilot link: {}", config_.params.vehicle_id,
                config_.params.airframe.name, link_->Describe());
   Connect(false);
-  io_ = std::thread([this] { IoThread(); });
+  io_ = StartThread("gateway-io", ThreadPolicy::kExit, [this] { IoThread(); });
 
   s.loop().OnData(plans_, [this](const msg::Plan& plan, const auto& info) {
     // Only aircraft n's planner may fly aircraft n (a Plan is transient local: a foreign one would

@@ -18,6 +18,7 @@
 #include "common/dds/loop.h"
 #include "common/io/serial.h"
 #include "common/service/service.h"
+#include "common/util/thread.h"
 #include "services/ingest/ingest_core.h"
 
 namespace meshsense::ingest {
@@ -103,7 +104,7 @@ class IngestNode final : public Node {
     });
     // First open now, so that READY means "reading" when the device is there.
     TryOpen();
-    reader_ = std::thread([this] { ReaderThread(); });
+    reader_ = StartThread("ingest-reader", ThreadPolicy::kExit, [this] { ReaderThread(); });
     spdlog::debug("ingest: vehicle {}, device {} at {} baud, journal {} (seq continues at {})",
                   options_.vehicle_id, device_, baud_, options_.journal.path,
                   core_->last_seq() + 1);

@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/util/clock.h"
+#include "common/util/thread.h"
 #include "services/record/record_core.h"
 
 namespace meshsense::record {
@@ -75,7 +76,7 @@ ReplayNode::ReplayNode(Service& s, const ReplayFlags& flags) : s_(s), flags_(fla
   spdlog::info("replaying {} ({} messages) on {} writers at speed {}", flags_.file,
                reader_->statistics() ? reader_->statistics()->message_count : 0, writers_.size(),
                flags_.speed);
-  thread_ = std::thread([this] { Run(); });
+  thread_ = StartThread("replay", ThreadPolicy::kExit, [this] { Run(); });
 }
 
 ReplayNode::~ReplayNode() {

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/models/link.h"
+#include "common/util/thread.h"
 
 namespace meshsense::sim {
 
@@ -205,7 +206,7 @@ SimNode::SimNode(Service& s, const SimFlags& flags)
   spdlog::info("scenario '{}' ({} aircraft, {} emitters), speed {}x, {} s; run dir {}",
                scenario_.name, scenario_.aircraft.size(), scenario_.emitters.size(), speed_,
                scenario_.duration_s, run_dir_);
-  thread_ = std::thread([this] { Run(); });
+  thread_ = StartThread("sim", ThreadPolicy::kExit, [this] { Run(); });
 }
 
 SimNode::~SimNode() {

@@ -72,7 +72,7 @@ set_source_files_properties(${MSG_SOURCES} PROPERTIES COMPILE_OPTIONS -w)
 add_library(fuzz_consumers STATIC
   ${MSG_SOURCES}
   ${S}/common/validate/validate.cc
-  ${S}/common/service/health.cc ${S}/common/util/log.cc
+  ${S}/common/service/health.cc ${S}/common/util/log.cc ${S}/common/util/thread.cc
   ${S}/services/planner/planner_core.cc ${S}/services/planner/planner_inputs.cc
   ${S}/common/planning/scenario.cc ${S}/common/planning/utility.cc
   ${S}/common/planning/full_mi.cc ${S}/common/planning/ga.cc ${S}/common/planning/planner.cc

@@ -495,5 +495,18 @@ TEST_F(GatewayProcess, TimingOrderIsCheckedAtStartUp) {
   }
 }
 
+TEST_F(GatewayProcess, UnsupportedSerialBaudIsAConfigError) {
+  // termios has no 100000 baud: refused at start-up (exit 2, one line naming the key), not opened
+  // at whatever rate the device had (the gateway's own termios set-up once mapped it to B0).
+  Process p({BinDir() + "/meshsense-gateway", "--config",
+             Config("  autopilot: serial\n  serial:\n    device: /dev/null\n    baud: 100000\n")});
+  auto rc = p.Wait(20);
+  ASSERT_TRUE(rc.has_value());
+  EXPECT_EQ(*rc, 2);
+  const std::string err = p.Stderr();
+  EXPECT_NE(err.find("gateway.serial.baud"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+}
+
 }  // namespace
 }  // namespace meshsense::testing
