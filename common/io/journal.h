@@ -75,6 +75,8 @@ class Journal {
   /// Bytes appended but not yet written.
   size_t queued_bytes() const { return queue_.size(); }
   uint64_t syncs() const { return syncs_.load(); }
+  /// Bytes of the file known to be on stable storage (what a power cut leaves).
+  uint64_t synced_bytes() const { return synced_.load(); }
   uint64_t io_errors() const { return io_errors_.load(); }
 
   /// Size of a record on disk with a payload of `size` bytes.

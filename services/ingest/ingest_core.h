@@ -69,11 +69,12 @@ class IngestCore {
   const io::Journal& journal() const { return *journal_; }
   /// Flushes and syncs the journal (shutdown).
   void Sync();
+  /// The journalled measurement `seq` (false when it is not in the journal).
+  bool ReadSample(uint64_t seq, msg::RssiSample* out) const;
 
  private:
   void OnLine(std::string_view line, int64_t arrival_ns, std::vector<msg::RssiMeasurement>* out);
   void Reject(receiver::LineError e, std::string_view line);
-  bool ReadSample(uint64_t seq, msg::RssiSample* out) const;
 
   IngestOptions options_;
   Health& health_;

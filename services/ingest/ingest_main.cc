@@ -54,7 +54,10 @@ IngestOptions ReadOptions(Service& s) {
   o.journal.path = c.Get<std::string>("journal", "");
   if (o.journal.path.empty())
     o.journal.path = io::DefaultDataDir() + "/ingest-" + std::to_string(o.vehicle_id) + ".journal";
-  o.journal.sync_interval_s = c.GetInRange<double>("journal_sync_interval_s", 0.2, 0.0, 60.0);
+  // 0: every batch of lines is on stable storage (fdatasync) before it is published, so a power
+  // cut never loses a published measurement nor lets the restarted ingest reuse its seq
+  // (docs/datapath.md). A period > 0 trades that for fewer syncs.
+  o.journal.sync_interval_s = c.GetInRange<double>("journal_sync_interval_s", 0.0, 0.0, 60.0);
   o.backfill_rate_hz = c.GetInRange<double>("backfill_rate_hz", 1000.0, 1.0, 1e6);
   o.limits = s.limits();
   return o;

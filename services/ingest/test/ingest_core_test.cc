@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <set>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -205,6 +206,55 @@ TEST(IngestCore, IncludeNewerAnswersEverythingAfterTheHighestSeen) {
     }
   ASSERT_TRUE(last);
   EXPECT_EQ(seqs, (std::vector<uint64_t>{2, 3, 26, 27, 28, 29, 30}));
+}
+
+// A power cut keeps only what was fdatasync'ed: the journal is cut to its synced bytes before the
+// restart. With the service default (sync before publish) every published seq survives and the
+// restarted ingest continues after them; with a background sync it would not.
+uint64_t PublishThenCut(double sync_interval_s, std::set<uint64_t>* published,
+                        uint64_t* next_seq) {
+  const std::string path = TempJournal();
+  IngestOptions o = Options(path);
+  o.journal.sync_interval_s = sync_interval_s;
+  uint64_t synced = 0;
+  {
+    Health h;
+    IngestCore c(o, h);
+    c.OnVehicleState(Vs(kT0, 0));
+    std::vector<msg::RssiMeasurement> out;
+    for (int i = 0; i < 40; ++i) {
+      Feed(c, "17,143\n17,140\n", kT0 + i * kS / 100, &out);
+      for (const auto& m : out) published->insert(m.sample().seq());
+    }
+    synced = c.journal().synced_bytes();  // the power goes here
+  }
+  std::filesystem::resize_file(path, synced);
+  Health h;
+  IngestCore c(o, h);
+  uint64_t kept = 0;
+  for (uint64_t seq : *published) {
+    msg::RssiSample s;
+    if (c.ReadSample(seq, &s)) ++kept;
+  }
+  std::vector<msg::RssiMeasurement> out;
+  Feed(c, "17,139\n", kT0 + kS, &out);
+  *next_seq = out.empty() ? 0 : out[0].sample().seq();
+  return kept;
+}
+
+TEST(IngestCore, APowerCutLosesNoPublishedMeasurementAndReusesNoPublishedSeq) {
+  std::set<uint64_t> published;
+  uint64_t next = 0;
+  const uint64_t kept = PublishThenCut(0.0, &published, &next);
+  ASSERT_EQ(published.size(), 80u);
+  EXPECT_EQ(kept, 80u);
+  EXPECT_EQ(next, 81u);
+  // The old default, a background sync every 0.2 s, fails the same cut: published samples are
+  // gone from the journal and the restarted ingest hands their seqs to new measurements.
+  std::set<uint64_t> published_bg;
+  const uint64_t kept_bg = PublishThenCut(60.0, &published_bg, &next);
+  EXPECT_LT(kept_bg, 80u);
+  EXPECT_TRUE(published_bg.count(next)) << "a reused seq";
 }
 
 }  // namespace
