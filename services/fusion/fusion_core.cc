@@ -200,20 +200,23 @@ FusionCore::Emitter* FusionCore::FindOrCreateEmitter(uint32_t id) {
 
 void FusionCore::Apply(const io::SampleRecord& r, int64_t steady_ns) {
   using io::SampleStatus;
+  Vehicle& veh = vehicles_[r.vehicle_id];
   switch (r.status) {
     case SampleStatus::kNoPose:
       no_pose_.fetch_add(1, std::memory_order_relaxed);
+      ++veh.no_pose;
       return;
     case SampleStatus::kLost:
       lost_at_source_.fetch_add(1, std::memory_order_relaxed);
+      ++veh.lost_at_source;
       return;
     case SampleStatus::kRejected:
+      ++veh.invalid;
       return;
     case SampleStatus::kFused:
     case SampleStatus::kLate:
       break;
   }
-  Vehicle& veh = vehicles_[r.vehicle_id];
   ++(r.status == SampleStatus::kLate ? veh.late : veh.live);
   Emitter& e = *FindOrCreateEmitter(r.emitter_id);
   const estimation::RssiMeasurement m = ToMeasurement(r);
@@ -375,8 +378,8 @@ std::vector<FusionCore::Delivery> FusionCore::Deliveries() const {
   for (const auto& [id, v] : vehicles_) {
     const uint64_t missing = v.held.missing_count();
     const uint64_t highest = v.held.highest();
-    out.push_back(
-        {id, highest, highest >= missing ? highest - missing : 0, v.live, v.late, missing});
+    out.push_back({id, highest, highest >= missing ? highest - missing : 0, v.live, v.late, missing,
+                   v.no_pose, v.invalid, v.lost_at_source});
   }
   return out;
 }

@@ -11,9 +11,9 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <unordered_map>
 #include <unordered_set>
-#include <tuple>
 #include <vector>
 
 #include "common/estimation/estimator.h"
@@ -136,6 +136,7 @@ class FusionCore {
   struct Delivery {
     uint32_t vehicle_id;
     uint64_t highest_seq, held, live, late, missing;
+    uint64_t no_pose = 0, invalid = 0, lost_at_source = 0;
   };
   std::vector<Delivery> Deliveries() const;
 
@@ -161,6 +162,7 @@ class FusionCore {
     int64_t request_progress_steady_ns = 0;  // last chunk (or the request) of the open request
     uint64_t live = 0;                       // fused by the live filter as it arrived
     uint64_t late = 0;                       // backfilled or out of order
+    uint64_t no_pose = 0, invalid = 0, lost_at_source = 0;  // held, not fused: why
   };
   struct Emitter {
     uint32_t id = 0;

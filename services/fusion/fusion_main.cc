@@ -281,6 +281,9 @@ class FusionNode final : public Node {
       v.live(d.live);
       v.late(d.late);
       v.missing(d.missing);
+      v.no_pose(d.no_pose);
+      v.invalid(d.invalid);
+      v.lost_at_source(d.lost_at_source);
       report.vehicles().push_back(v);
     }
     delivery_writer_->Write(report);

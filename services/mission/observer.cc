@@ -24,7 +24,9 @@ Observer::Observer(dds::Participant& p)
     while (r.Take(d)) {
       std::lock_guard<std::mutex> lock(mutex_);
       for (const auto& v : d.vehicles())
-        deliveries_[v.vehicle_id()] = {v.highest_seq(), v.held(), v.live(), v.late(), v.missing()};
+        deliveries_[v.vehicle_id()] = {v.highest_seq(), v.held(),          v.live(),
+                                       v.late(),        v.missing(),       v.no_pose(),
+                                       v.invalid(),     v.lost_at_source()};
     }
   });
   clock_.SetListener([this](dds::Reader<msg::SimClock>& r) {

@@ -39,6 +39,7 @@ struct LinkSample {
 
 struct DeliverySample {
   uint64_t highest_seq = 0, held = 0, live = 0, late = 0, missing = 0;
+  uint64_t no_pose = 0, invalid = 0, lost_at_source = 0;
 };
 
 struct PlanSample {

@@ -260,7 +260,12 @@ json BuildReport(const ReportInput& in) {
   r["mutual_information"] = mi_live;
   r["mutual_information_total"] = mi_total;
 
-  uint64_t produced = 0;
+  // Honest accounting (docs/mission.md): per aircraft and in total, produced = fused + rejected
+  // (by reason) + lost; `lost` is what is left, signed, never clamped (a negative one would be a
+  // measurement counted twice).
+  uint64_t produced = 0, journalled_sum = 0, fused_total = 0, rejected_total = 0, missing_total = 0;
+  json rejected_by_reason = {{"no_pose", 0}, {"invalid", 0}, {"lost_at_source", 0}};
+  int64_t lost_total = 0;
   r["vehicles"] = json::array();
   std::vector<std::string> warnings;
   for (const auto& a : sc.aircraft) {
@@ -274,15 +279,36 @@ json BuildReport(const ReportInput& in) {
                                      Current(in, a.id, "ingest", "measurements"), d.highest_seq});
     const uint64_t live = d.live;
     const uint64_t held = d.held;
+    const uint64_t fused = d.live + d.late;
+    const uint64_t rejected = d.no_pose + d.invalid + d.lost_at_source;
+    const int64_t lost =
+        static_cast<int64_t>(taken) - static_cast<int64_t>(fused) - static_cast<int64_t>(rejected);
+    const uint64_t journalled = Current(in, a.id, "ingest", "measurements");
     produced += taken;
-    json jv = {{"id", a.id},
-               {"measurements_taken", taken},
-               {"delivered_live", live},
-               {"delivered_total", held},
-               {"delivered_late", d.late},
-               {"missing", d.missing},
-               {"delivery_ratio",
-                taken > 0 ? static_cast<double>(live) / static_cast<double>(taken) : 0.0}};
+    journalled_sum += journalled;
+    fused_total += fused;
+    rejected_total += rejected;
+    missing_total += d.missing;
+    lost_total += lost;
+    rejected_by_reason["no_pose"] = rejected_by_reason["no_pose"].get<uint64_t>() + d.no_pose;
+    rejected_by_reason["invalid"] = rejected_by_reason["invalid"].get<uint64_t>() + d.invalid;
+    rejected_by_reason["lost_at_source"] =
+        rejected_by_reason["lost_at_source"].get<uint64_t>() + d.lost_at_source;
+    json jv = {
+        {"id", a.id},
+        {"measurements_taken", taken},
+        {"produced", taken},
+        {"journalled", journalled},
+        {"delivered_live", live},
+        {"delivered_late", d.late},
+        {"delivered_total", held},
+        {"fused", fused},
+        {"rejected",
+         {{"no_pose", d.no_pose}, {"invalid", d.invalid}, {"lost_at_source", d.lost_at_source}}},
+        {"missing", d.missing},
+        {"lost", lost},
+        {"delivery_ratio",
+         taken > 0 ? static_cast<double>(live) / static_cast<double>(taken) : 0.0}};
     // Relay behaviour (ch. 6.2.3): measurements that arrived live while the aircraft's own direct
     // link to the base was below 5%, i.e. carried by the route through other aircraft.
     {
@@ -356,10 +382,14 @@ json BuildReport(const ReportInput& in) {
     r["vehicles"].push_back(jv);
   }
   r["warnings"] = warnings;
-  const uint64_t fused = Current(in, 0, "fusion", "held");
   r["measurements"] = {{"produced", produced},
-                       {"fused", fused},
-                       {"lost", produced > fused ? produced - fused : 0},
+                       {"journalled", journalled_sum},
+                       {"fused", fused_total},
+                       {"rejected", rejected_total},
+                       {"rejected_by_reason", rejected_by_reason},
+                       {"missing", missing_total},
+                       {"lost", lost_total},
+                       {"held", Current(in, 0, "fusion", "held")},
                        {"fused_live", Current(in, 0, "fusion", "fused_live")},
                        {"duplicates_dropped", Total(in, 0, "fusion", "duplicates")}};
   r["services"] = {{"processes", in.processes}, {"restarts", in.restarts}};
@@ -433,9 +463,15 @@ json BuildSoakReport(
   s["faults_injected"] = faults_injected;
   s["faults"] = faults;
   s["restarts"] = in.restarts;
-  s["measurements"] = {{"produced", base["measurements"]["produced"]},
-                       {"fused", base["measurements"]["fused"]},
-                       {"lost", base["measurements"]["lost"]}};
+  s["measurements"] = base["measurements"];
+  s["vehicles"] = json::array();
+  for (const auto& v : base["vehicles"]) {
+    json a;
+    for (const char* k : {"id", "produced", "journalled", "delivered_live", "delivered_late",
+                          "fused", "rejected", "missing", "lost"})
+      a[k] = v[k];
+    s["vehicles"].push_back(a);
+  }
   // Longest time any emitter went without a new estimate outside partitions (and their recovery).
   double max_gap = 0;
   const double end = in.duration_s;

@@ -173,6 +173,9 @@ inline void Fill(msg::DeliveryReport& r) {
     d.live(900 * v);
     d.late(90 * v);
     d.missing(10 * v);
+    d.no_pose(5 * v);
+    d.invalid(3 * v);
+    d.lost_at_source(2 * v);
     r.vehicles().push_back(d);
   }
 }

@@ -32,7 +32,13 @@ check(s["faults_injected"] >= want_faults, f"faults injected {s['faults_injected
 check(s["restarts"] >= 1, f"restarts {s['restarts']} >= 1")
 check(m["produced"] > 0, f"measurements produced {m['produced']} > 0")
 check(m["lost"] == 0, f"measurements lost {m['lost']} == 0")
-check(m["fused"] == m["produced"], f"fused {m['fused']} == produced {m['produced']} (each exactly once)")
+# Honest accounting: every measurement produced is fused or rejected with a reason (a pose-less one
+# while a gateway was down), once; lost is what is left and is never clamped.
+check(m["fused"] + m["rejected"] + m["lost"] == m["produced"],
+      f"fused {m['fused']} + rejected {m['rejected']} ({m['rejected_by_reason']}) + lost {m['lost']} == produced {m['produced']}")
+check(m["held"] == m["fused"] + m["rejected"], f"held {m['held']} == fused + rejected (each exactly once)")
+for v in s["vehicles"]:
+    check(v["lost"] == 0 and v["missing"] == 0, f"aircraft {v['id']}: lost {v['lost']}, missing {v['missing']} == 0")
 check(s["failsafe_engagements"] >= 1, f"gateway loiter engaged {s['failsafe_engagements']} >= 1 times")
 check(s["max_estimate_gap_s"] <= 10, f"max estimate gap outside partitions {s['max_estimate_gap_s']:.1f} s <= 10 s")
 grown = {k: v for k, v in s.get("memory", {}).items() if v["growth"] > 0.10}

@@ -211,8 +211,7 @@ TEST(IngestCore, IncludeNewerAnswersEverythingAfterTheHighestSeen) {
 // A power cut keeps only what was fdatasync'ed: the journal is cut to its synced bytes before the
 // restart. With the service default (sync before publish) every published seq survives and the
 // restarted ingest continues after them; with a background sync it would not.
-uint64_t PublishThenCut(double sync_interval_s, std::set<uint64_t>* published,
-                        uint64_t* next_seq) {
+uint64_t PublishThenCut(double sync_interval_s, std::set<uint64_t>* published, uint64_t* next_seq) {
   const std::string path = TempJournal();
   IngestOptions o = Options(path);
   o.journal.sync_interval_s = sync_interval_s;

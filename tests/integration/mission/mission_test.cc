@@ -82,8 +82,23 @@ TEST(Mission, TwoAircraftAtTenTimesOverTheEmulatedMeshConvergeRelayAndLoseNothin
   // Nothing lost: every measurement taken is held by fusion once backfill has run.
   const uint64_t produced = r["measurements"].value("produced", uint64_t{0});
   EXPECT_GT(produced, 100u) << "the aircraft never reached the emitter";
-  EXPECT_EQ(r["measurements"].value("lost", uint64_t{1}), 0u);
-  EXPECT_EQ(r["measurements"].value("fused", uint64_t{0}), produced);
+  // Honest accounting: produced = fused + rejected (with a reason) + lost, per aircraft and in
+  // total; lost is signed and never clamped.
+  const auto& meas = r["measurements"];
+  EXPECT_EQ(meas.value("lost", int64_t{1}), 0);
+  EXPECT_EQ(meas.value("fused", uint64_t{0}) + meas.value("rejected", uint64_t{0}), produced);
+  EXPECT_EQ(meas.value("held", uint64_t{0}), produced) << "each measurement held exactly once";
+  EXPECT_GT(meas.value("fused", uint64_t{0}), produced / 2);
+  for (const auto& v : r["vehicles"]) {
+    const auto& rej = v["rejected"];
+    EXPECT_EQ(v.value("produced", uint64_t{0}),
+              v.value("fused", uint64_t{0}) + rej.value("no_pose", uint64_t{0}) +
+                  rej.value("invalid", uint64_t{0}) + rej.value("lost_at_source", uint64_t{0}))
+        << "aircraft " << v.value("id", 0);
+    EXPECT_EQ(v.value("lost", int64_t{1}), 0) << "aircraft " << v.value("id", 0);
+    EXPECT_EQ(v.value("journalled", uint64_t{0}), v.value("produced", uint64_t{1}))
+        << "aircraft " << v.value("id", 0);
+  }
   // The mesh was lossy: some arrived only late (backfill), so the no-loss result is earned.
   uint64_t late = 0, relayed = 0;
   for (const auto& v : r["vehicles"]) {

@@ -190,7 +190,8 @@ static void fill_all(void) {
   delivery.stamp_ns = 12;
   for (uint32_t v = 1; v <= kVehicles; ++v)
     delivery_vehicles[v - 1] =
-        (meshsense_msg_VehicleDelivery){v, 1000 * v, 990 * v, 900 * v, 90 * v, 10 * v};
+        (meshsense_msg_VehicleDelivery){v, 1000 * v, 990 * v, 900 * v, 90 * v, 10 * v,
+                                        5 * v, 3 * v, 2 * v};
   delivery.vehicles =
       (dds_sequence_meshsense_msg_VehicleDelivery){kVehicles, kVehicles, delivery_vehicles, false};
 
