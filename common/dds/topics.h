@@ -1,5 +1,5 @@
 #pragma once
-/// Topic names and the QoS profile of every meshsense topic (ARCHITECTURE.md's table).
+/// Topic names and the QoS profile of every meshsense topic (docs/architecture.md's table).
 
 #include "meshsense/msg/estimate.h"
 #include "meshsense/msg/estimatePubSubTypes.h"
@@ -21,8 +21,8 @@ namespace meshsense::dds {
 /// of its data_writer / data_reader profiles in deploy/qos/meshsense.xml. kPerNode topics carry one
 /// node's own data: their writers publish in the DDS partition "n<node_id>" of their participant
 /// and their readers read every "n*" partition, so DDS Security permissions can let node n publish
-/// only in its own partition (ARCHITECTURE.md: an aircraft's certificate publishes only its own
-/// vehicle's data). The other topics live in the default partition and are restricted by name.
+/// only in its own partition (docs/architecture.md: an aircraft's certificate publishes only its
+/// own vehicle's data). The other topics live in the default partition and are restricted by name.
 /// BackfillRequest is per-node too although only the ground station writes it: in "n0", so an
 /// aircraft's ingest can tell (Reader::WriterNode) that a request really comes from node 0.
 template <class T>

@@ -5,7 +5,7 @@ meshsense_library(planning
   SOURCES scenario.cc utility.cc full_mi.cc ga.cc planner.cc roles.cc experiments.cc
   PUBLIC_DEPS meshsense::models Eigen3::Eigen)
 
-# The eval-utility document (CONTRACTS.md), kept out of the core so it needs no JSON library.
+# The eval-utility document (docs/contracts.md), kept out of the core so it needs no JSON library.
 meshsense_library(planning_json
   SOURCES scenario_json.cc
   PUBLIC_DEPS meshsense::planning nlohmann_json::nlohmann_json)

@@ -40,7 +40,7 @@ struct ClosedLoopConfig {
   /// Optional spatially correlated log-normal shadowing on top of the white noise (Gudmundson's
   /// model): per vehicle-emitter pair an AR(1) term of standard deviation shadow_sigma_db whose
   /// correlation decays as exp(-d / shadow_distance_m) with the distance d the vehicle flew.
-  /// 0 (MODELS.md's Gaussian channel) by default.
+  /// 0 (docs/models.md's Gaussian channel) by default.
   double shadow_sigma_db = 0.0;
   double shadow_distance_m = 50.0;
   std::vector<Vec4> emitters;       ///< truth [x, y, kappa, alpha]

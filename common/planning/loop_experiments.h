@@ -17,7 +17,7 @@ namespace meshsense::planning {
 /// emitter (captured within 60 m, at most 90 s per leg), as the unplanned flights of the thesis.
 /// The channel of a flight, not of chapter 3's simulations: 2.9 dB white noise plus correlated
 /// log-normal shadowing of 4 dB with a 50 m decorrelation distance (set shadow_sigma_db = 0 for
-/// MODELS.md's ideal Gaussian channel; docs/planning.md gives both results).
+/// docs/models.md's ideal Gaussian channel; docs/planning.md gives both results).
 ClosedLoopConfig PlanningGainConfig(uint64_t seed, bool planned);
 
 /// The scenarios of ch. 6.3.

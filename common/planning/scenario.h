@@ -1,7 +1,7 @@
 #pragma once
-/// The planning problem of one epoch (thesis ch. 2.1, 3.1; MODELS.md "Information utility"): the
-/// vehicles' start states in priority order, the targets' current fused estimates, the sensing and
-/// communication models and the horizon. Frames: x North, y East, z Up [m]; heading from North
+/// The planning problem of one epoch (thesis ch. 2.1, 3.1; docs/models.md "Information utility"):
+/// the vehicles' start states in priority order, the targets' current fused estimates, the sensing
+/// and communication models and the horizon. Frames: x North, y East, z Up [m]; heading from North
 /// towards East [rad]; turn rates [rad/s].
 
 #include <string>
@@ -63,8 +63,9 @@ struct Scenario {
   Vec4 rssi_q_diag = Vec4(1e-2, 1e-2, 5e-10, 5e-9);
   double bearing_sigma_rad = models::kBearingSigmaRad;
   /// The sensor's own position error [m] seen in the bearing: the bearing variance becomes
-  /// sigma^2 + (bearing_sensor_sigma_m / r)^2 at 2-D range r. 0 (MODELS.md) keeps the pure angular
-  /// model, whose information grows as 1/r^2 without bound when a sample falls right over a target.
+  /// sigma^2 + (bearing_sensor_sigma_m / r)^2 at 2-D range r. 0 (docs/models.md) keeps the pure
+  /// angular model, whose information grows as 1/r^2 without bound when a sample falls right over a
+  /// target.
   double bearing_sensor_sigma_m = 0.0;
   /// Constant-velocity process noise per step (1 m, 0.1 m/s, thesis 2.2.2.2).
   Mat4 bearing_q = models::CvProcessNoise();
@@ -72,7 +73,7 @@ struct Scenario {
   /// 1 in the thesis's chapter-3 utility, 5 for the 5 Hz beacons at a 1 s step).
   double measurements_per_step = 1.0;
   /// RSSI listening radius [m] (3-D range): no measurement, hence no information, beyond it
-  /// (MODELS.md: 800 m for the receivers). 0: unlimited, as in chapter 3's utility.
+  /// (docs/models.md: 800 m for the receivers). 0: unlimited, as in chapter 3's utility.
   double listen_radius_m = 0.0;
   std::vector<VehicleState> vehicles;  ///< priority order
   std::vector<TargetPrior> targets;

@@ -1,5 +1,5 @@
 #pragma once
-/// The `meshsense-lab eval-utility` document (CONTRACTS.md): a planning scenario with every
+/// The `meshsense-lab eval-utility` document (docs/contracts.md): a planning scenario with every
 /// vehicle's turn rates, and the answer (utility, per target, beta[vehicle][step]).
 ///
 /// Input keys: "comm" ("perfect" | "direct" | "multihop", default "direct"), "base" [x, y, z]
@@ -8,8 +8,8 @@
 /// (the thesis tuning), "measurements_per_step" (1), "vehicles" [{"x", "y", "z", "psi" [rad],
 /// "v0" [m/s], "omega_max" [rad/s], "turn_rates" [rad/s per step]}] in priority order, "targets"
 /// [{"mean" [x, y, kappa, alpha], "cov" [16 numbers, row-major]}]; a target may say "sensor":
-/// "bearing" (mean [x, y, vx, vy]), with "bearing_sigma_deg" (10) and the CV noise of MODELS.md.
-/// The horizon T is the length of the turn-rate lists (all equal).
+/// "bearing" (mean [x, y, vx, vy]), with "bearing_sigma_deg" (10) and the CV noise of
+/// docs/models.md. The horizon T is the length of the turn-rate lists (all equal).
 
 #include <string>
 

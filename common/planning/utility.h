@@ -1,5 +1,5 @@
 #pragma once
-/// Modified mutual information (thesis Problem 2, eq. 2.12 with R~^-1 = beta R^-1; MODELS.md
+/// Modified mutual information (thesis Problem 2, eq. 2.12 with R~^-1 = beta R^-1; docs/models.md
 /// "Information utility") of candidate trajectories, for RSSI emitters and bearings-only targets,
 /// with perfect, direct or multi-hop communication.
 ///
@@ -104,7 +104,7 @@ class UtilityEvaluator {
 double EvaluatePlan(const Scenario& s, const Plan& plan, UtilityDetails* details = nullptr,
                     std::string* error = nullptr);
 
-/// The literal information-form computation of MODELS.md (M^- by inversion of the predicted
+/// The literal information-form computation of docs/models.md (M^- by inversion of the predicted
 /// covariance, log det by Cholesky of M^+ and M^-, routes by RouteSolver::Solve): slow, for tests.
 double ReferenceUtility(const Scenario& s, const Plan& plan,
                         std::vector<double>* per_target = nullptr);

@@ -2,7 +2,7 @@
 /// WGS-84 geodetic coordinates <-> the mission's local frame (x North, y East, z Up [m]) about a
 /// configured origin. x and y are the East-North-Up tangent-plane coordinates of the point's
 /// projection to the origin's ellipsoidal height; z is the height above the origin (flat ground,
-/// so z is AGL as MODELS.md defines it). The two conversions invert each other to well below a
+/// so z is AGL as docs/models.md defines it). The two conversions invert each other to well below a
 /// millimetre within tens of kilometres of the origin.
 
 #include <array>

@@ -10,7 +10,7 @@
   emulated mission's namespace interface) are named only in deploy configs (dds.interfaces,
   dds.peers), which replace the transports of this profile in code.
 
-  One data_writer and one data_reader profile per topic, named after the topic (ARCHITECTURE.md).
+  One data_writer and one data_reader profile per topic, named after the topic (docs/architecture.md).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>

@@ -1,4 +1,4 @@
-# meshsense-bench: Google Benchmark; names are fixed by CONTRACTS.md.
+# meshsense-bench: Google Benchmark; names are fixed by docs/contracts.md.
 meshsense_executable(meshsense-bench
   SOURCES bench_models.cc bench_planning.cc bench_estimation.cc bench_mcap.cc
   DEPS meshsense::models meshsense::estimation meshsense::planning meshsense::record_core

@@ -154,7 +154,8 @@ void FusionCore::OnBatch(const msg::MeasurementBatch& b, int64_t now_ns, int64_t
 }
 
 void FusionCore::OnHeartbeat(const msg::Heartbeat& h, int64_t now_ns, int64_t steady_ns) {
-  // An aircraft's node id is its vehicle id (ARCHITECTURE.md): its heartbeat says the link is up.
+  // An aircraft's node id is its vehicle id (docs/architecture.md): its heartbeat says the link is
+  // up.
   if (Admit(h, now_ns) && h.node_id() != options_.node_id) OnVehicleHeard(h.node_id(), steady_ns);
 }
 

@@ -45,12 +45,12 @@ struct FusionOptions {
   double min_z_m = -100, max_z_m = 10e3;
   double min_rssi_dbm = -150, max_rssi_dbm = 30;
   uint64_t max_seq_jump = 10'000'000;  ///< a seq this far above the highest held is garbage
-  /// Live filter (MODELS.md eq. 5.1-5.3): initial state [first sensor x, y, kappa, alpha], P0.
+  /// Live filter (docs/models.md eq. 5.1-5.3): initial state [first sensor x, y, kappa, alpha], P0.
   estimation::RssiTuning tuning = estimation::RssiTuning::Thesis();
   estimation::UkfParams ukf = estimation::UkfParams::Default();
   /// The live filter: the Gaussian-sum UKF over the listening disc of the first measuring
   /// aircraft (default; a single UKF started at that aircraft locks onto wrong points, see
-  /// docs/estimation.md), or the single UKF of MODELS.md started at that aircraft with P0.
+  /// docs/estimation.md), or the single UKF of docs/models.md started at that aircraft with P0.
   enum class LiveFilter { kGaussianSum, kSingle };
   LiveFilter live_filter = LiveFilter::kGaussianSum;
   /// 200 m grid spacing (61 components over an 800 m disc) instead of the library's 100 m (241):

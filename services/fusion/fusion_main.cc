@@ -1,6 +1,6 @@
 // meshsense-fusion: the ground station's fusion centre. RssiMeasurement (live) and
 // MeasurementBatch (backfill) -> journal -> live UKF per emitter and the Ceres batch smoother ->
-// TargetEstimate; gaps in each vehicle's seqs -> BackfillRequest (ARCHITECTURE.md, "Nothing
+// TargetEstimate; gaps in each vehicle's seqs -> BackfillRequest (docs/architecture.md, "Nothing
 // lost"). The loop thread runs FusionCore; the batch smoother runs on a low-priority worker.
 
 #include <spdlog/spdlog.h>

@@ -1,7 +1,7 @@
 #pragma once
 /// The gateway's logic without I/O: flies the current Plan's turn-rate schedule by time, decides
 /// what to send to the autopilot each command period, turns telemetry into VehicleState, and
-/// implements the gateway's links of the dead-man chain (ARCHITECTURE.md):
+/// implements the gateway's links of the dead-man chain (docs/architecture.md):
 ///
 ///   plan horizon > plan staleness limit > autopilot offboard timeout > command period
 ///

@@ -1,5 +1,5 @@
 // meshsense-ingest: one per aircraft. RF receiver serial line -> journal -> RssiMeasurement, and
-// BackfillRequest -> MeasurementBatch from the journal (ARCHITECTURE.md, "Nothing lost").
+// BackfillRequest -> MeasurementBatch from the journal (docs/architecture.md, "Nothing lost").
 //
 // Threads: a reader thread owns the serial port (open, raw mode, reopen with backoff) and runs
 // each read's bytes through IngestCore itself (parse, stamp, pose, journal, then publish): one

@@ -174,7 +174,7 @@ void RegisterPlanningCommands(CLI::App& app) {
   CLI::App* eval = AddCommand(app, "eval-utility",
                               "score given trajectories (modified mutual information, JSON input)",
                               1, [](const CommonFlags&) { return RunEvalUtility(input); });
-  eval->add_option("--input", input, "scenario and turn rates (JSON, see CONTRACTS.md)")
+  eval->add_option("--input", input, "scenario and turn rates (JSON, see docs/contracts.md)")
       ->required();
 
   static UtilityCheckFlags uc;

@@ -212,8 +212,9 @@ void LoopOptions(CLI::App* c, LoopFlags* f) {
   c->add_option("--duration", f->duration_s, "flight length [s] (0: the experiment's)");
   c->add_option("--threads", f->threads, "worker threads (results do not depend on it)")
       ->check(CLI::Range(1, 64));
-  c->add_option("--shadow-db", f->shadow_db,
-                "correlated log-normal shadowing std [dB] (0: MODELS.md's white Gaussian channel)");
+  c->add_option(
+      "--shadow-db", f->shadow_db,
+      "correlated log-normal shadowing std [dB] (0: docs/models.md's white Gaussian channel)");
   c->add_option("--shadow-distance", f->shadow_distance_m, "shadowing decorrelation distance [m]");
   c->add_option("--filter", f->filter, "the base's filter: ukf (the thesis's) or gs-ukf")
       ->check(CLI::IsMember({"ukf", "gs-ukf"}));

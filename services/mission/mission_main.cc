@@ -1,4 +1,4 @@
-// meshsense-mission: the main job (CONTRACTS.md).
+// meshsense-mission: the main job (docs/contracts.md).
 //   meshsense-mission run  SCENARIO.yaml --out DIR [--speed X] [--mesh netns|ideal] [--seed S]
 //   meshsense-mission soak SCENARIO.yaml --out DIR --duration SECONDS [--faults
 //   kill,partition,discovery] [--seed S]

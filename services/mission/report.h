@@ -1,5 +1,5 @@
 #pragma once
-// The mission report (CONTRACTS.md's report.json and soak.json keys) and the time series the
+// The mission report (docs/contracts.md's report.json and soak.json keys) and the time series the
 // pictures are drawn from, computed from what the launcher observed.
 
 #include <cstdint>
@@ -40,7 +40,8 @@ struct ReportInput {
 
 /// What the fusion center knows at an emitter's first measurement: somewhere in the listening disc
 /// of the aircraft that heard it (its Gaussian-sum UKF starts there), kappa and alpha with P0's
-/// variances (MODELS.md eq. 5.2). The report's mutual information is 0.5 log det(this) / det(P).
+/// variances (docs/models.md eq. 5.2). The report's mutual information is 0.5 log det(this) /
+/// det(P).
 Eigen::Matrix4d PriorCovariance(double listen_radius_m);
 
 nlohmann::json BuildReport(const ReportInput& in);

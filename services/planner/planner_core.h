@@ -1,6 +1,6 @@
 #pragma once
-// The per-vehicle planner of a distributed hierarchy (thesis ch. 3.1.1, ARCHITECTURE.md "Timing"):
-// the epoch protocol and the scenario it plans, free of DDS so it is tested in-process.
+// The per-vehicle planner of a distributed hierarchy (thesis ch. 3.1.1, docs/architecture.md
+// "Timing"): the epoch protocol and the scenario it plans, free of DDS so it is tested in-process.
 //
 // Epoch k starts at t_k = k * epoch_s (clock time, ns since the Unix epoch) and covers
 // [t_k, t_k + steps * step_s]. Planning for epoch k opens at t_k - lead_s. The vehicle at priority

@@ -7,7 +7,7 @@
 ///   433 MHz emitters: "<emitter_id>,<rssi_byte>\r\n", byte = round((P + 123.1) / 0.51) clamped
 ///                     to 0..255 (the inverse of thesis eq. 4.1),
 ///   WiFi emitters:    "<mac>,<rssi_dbm>\r\n", integer dBm,
-/// with P = kappa - 10 alpha log10(r) + N(0, sigma^2), r the 3-D range (MODELS.md).
+/// with P = kappa - 10 alpha log10(r) + N(0, sigma^2), r the 3-D range (docs/models.md).
 
 #include <cstdint>
 #include <memory>

@@ -56,7 +56,7 @@ TEST(Mission, TwoAircraftAtTenTimesOverTheEmulatedMeshConvergeRelayAndLoseNothin
   const json r = Load(out + "/report.json");
   ASSERT_TRUE(r.is_object()) << "no report.json\n" << m.Stderr();
 
-  // Every key of CONTRACTS.md.
+  // Every key of docs/contracts.md.
   for (const char* k : {"scenario", "duration_s", "mesh", "emitters", "vehicles",
                         "mutual_information", "measurements", "services"})
     EXPECT_TRUE(r.contains(k)) << k;

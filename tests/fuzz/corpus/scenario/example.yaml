@@ -11,7 +11,7 @@ origin:                  # the local frame's origin (x North, y East, z Up); gat
 base: {x_m: 0, y_m: 0, z_m: 2}      # ground-station antenna
 noise: {sigma_db: 2.9}              # Gaussian RSSI noise
 receiver: {listen_radius_m: 800}    # 3-D range within which a receiver hears a beacon
-link:                               # truth of the mesh's packet erasure channel (MODELS.md)
+link:                               # truth of the mesh's packet erasure channel (docs/models.md)
   model: erfc                       # erfc | disc | perfect
   center_m: 461
   width_m: 195
