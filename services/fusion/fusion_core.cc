@@ -338,10 +338,15 @@ void FusionCore::DueRequests(int64_t now_ns, int64_t steady_ns,
     r.request_id(next_request_id_++);
     r.highest_seen(v.held.highest());
     r.include_newer(tail);
+    // At most what a request may ask for (validate::Limits::max_backfill_span, what ingest
+    // accepts): a larger gap (seqs may jump by up to max_seq_jump) is asked for in parts.
+    uint64_t span = 0;
     for (const auto& [first, last] : v.held.Missing(32)) {
+      if (span >= limits_.max_backfill_span) break;
       msg::SeqRange range;
       range.first(first);
-      range.last(last);
+      range.last(std::min<uint64_t>(last, first + (limits_.max_backfill_span - span) - 1));
+      span += range.last() - range.first() + 1;
       r.missing().push_back(range);
     }
     v.request_open = true;

@@ -6,6 +6,8 @@
 #include <limits>
 #include <set>
 
+#include <Eigen/Eigenvalues>
+
 #include "common/models/bearing.h"
 #include "common/planning/planner.h"
 #include "common/planning/utility.h"
@@ -90,7 +92,17 @@ void PlannerCore::OnPlan(const PlanRecord& p) {
 
 void PlannerCore::OnEstimate(uint32_t emitter, const EstimateRecord& e) {
   auto& slot = estimates_[emitter][e.batch];
-  if (e.stamp_ns >= slot.stamp_ns) slot = e;
+  if (e.stamp_ns < slot.stamp_ns) return;
+  slot = e;
+  // Validation lets through any symmetric PSD covariance; a singular or astronomically large one
+  // makes the information utility infinite (found by fuzzing). Plan with its eigenvalues held in
+  // [1e-6, 1e12] (a micrometre to a thousand kilometres): the same plans for every estimate a
+  // real filter makes.
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(0.5 * (e.cov + e.cov.transpose()));
+  if (eig.info() == Eigen::Success) {
+    const Eigen::Vector4d l = eig.eigenvalues().cwiseMax(1e-6).cwiseMin(1e12);
+    slot.cov = eig.eigenvectors() * l.asDiagonal() * eig.eigenvectors().transpose();
+  }
 }
 
 int64_t PlannerCore::EpochStartNs(uint32_t k) const {
@@ -551,6 +563,11 @@ PlannerCore::Decision PlannerCore::Tick(int64_t now_ns, double wall_budget_s) {
   for (double u : out.turn_rates) {
     pose = models::UnicycleStep(pose, u, out.speed_mps, out.dt_s);
     out.predicted.push_back(pose);
+  }
+  // Never published non-finite (peers would refuse the plan); the decision says so.
+  if (!std::isfinite(r.utility)) {
+    r.utility = 0;
+    d.why += d.why.empty() ? "non-finite utility" : ", non-finite utility";
   }
   out.utility = r.utility;
   out.planning_time_s = seconds;
