@@ -85,7 +85,9 @@ PlannerNode::PlannerNode(Service& s)
   // it still publishes the best plan found.
   budget_clock_s_ = c.GetInRange<double>("budget_s", 0.5, 0.001, 60.0);
   // 0: write each plan once (reliable, transient local); else also repeat it at this period.
-  plan_repeat_s_ = c.GetInRange<double>("plan_repeat_s", 0.1, 0.0, 60.0);
+  plan_repeat_s_ = c.GetInRange<double>("plan_repeat_s", 0.05, 0.0, 60.0);
+  if (plan_repeat_s_ > 0 && plan_repeat_s_ < 0.01)
+    c.Fail("plan_repeat_s", "is below 0.01 s (0 writes each plan once)");
   const bool use_link_model = c.Get<bool>("use_link_model", true);
   inputs_ = std::make_unique<PlannerInputs>(core_, s.health(), s.limits(), use_link_model);
   auto& h = s.health();
@@ -108,10 +110,8 @@ PlannerNode::PlannerNode(Service& s)
   s.loop().OnData(links_, [this](const msg::LinkModel& m, const auto&) {
     inputs_->OnLinkModel(m, s_.ValidationNowNs());
   });
-  s.loop().Every(s.clock(), 0.1, [this] {
-    Tick();
-    Repeat();
-  });
+  s.loop().Every(s.clock(), 0.1, [this] { Tick(); });
+  if (plan_repeat_s_ > 0) s.loop().Every(s.clock(), plan_repeat_s_, [this] { Repeat(); });
 }
 
 void PlannerNode::Repeat() {

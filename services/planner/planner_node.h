@@ -28,7 +28,7 @@ class PlannerNode final : public Node {
   PlannerCore core_;
   std::unique_ptr<PlannerInputs> inputs_;
   double budget_clock_s_;
-  double plan_repeat_s_ = 0.1;
+  double plan_repeat_s_ = 0.05;
   std::optional<msg::Plan> last_plan_;
   int64_t last_plan_end_ns_ = 0;
   int64_t last_write_ns_ = 0;

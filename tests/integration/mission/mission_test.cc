@@ -181,7 +181,10 @@ Outcome RunAtLoss(const std::string& dir, double loss) {
       << "planner:\n  search:\n    - {emitter_id: 1, x_m: 250, y_m: 150, "
          "sigma_m: 300}\n";
   const std::string out = dir + "/out";
-  Process m({BinDir() + "/meshsense-mission", "run", scenario, "--out", out, "--speed", "10",
+  // At 2x, not 10x: at 10x a priority slot (0.8 s) is 80 ms of wall time, and how busy the machine
+  // was decided the share (10.8% at 90% loss with builds beside the suite, 33.7% idle); at 2x the
+  // protocol is what is measured (34.9% idle, 36.8% with two CPU-bound processes beside it).
+  Process m({BinDir() + "/meshsense-mission", "run", scenario, "--out", out, "--speed", "2",
              "--mesh", "netns", "--seed", "1"});
   Outcome o;
   const auto rc = m.Wait(240);
@@ -232,11 +235,10 @@ TEST(MissionEpochProtocol, ShareOfEpochsWithTheTruePlansAtFiftyAndNinetyPercentL
         loss * 100, o.share_true * 100, o.plans);
     RecordProperty("share_true_plans_loss_" + std::to_string(static_cast<int>(loss * 100)),
                    std::to_string(o.share_true));
-    // Issue 11's targets are >= 90% at 50% loss and >= 50% at 90%. Measured with plans written
-    // once: 26% and 5%; with the planner repeating its plan every 0.1 s of clock time: 99.6% and
-    // 33.7% (docs/planner.md). The 50% target is held here; at 90% the share is reported and
-    // held to what the repeats reach (the target is not met yet).
-    EXPECT_GE(o.share_true, loss < 0.7 ? 0.9 : 0.2);
+    // Issue 11's targets: >= 90% at 50% loss and >= 50% at 90%. Measured with plans written
+    // once: 26% and 5%; repeated every 0.1 s of clock time: 98.9% and 34.9-36.8%; every 0.05 s
+    // (the default): 100% and 70.4% (docs/planner.md). Both targets are held.
+    EXPECT_GE(o.share_true, loss < 0.7 ? 0.9 : 0.5);
   }
 }
 
