@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <tuple>
 
 #include <ceres/covariance.h>
 #include <ceres/loss_function.h>
@@ -254,6 +255,13 @@ BatchSmoother::AddResult BatchSmoother::Add(const RssiMeasurement& m) {
     ++invalid_;
     return AddResult::kInvalid;
   }
+  if (summarized_) {
+    AddToSummary(m);
+    ++count_;
+    while (cells_.size() > static_cast<size_t>(std::max(1, options_.max_summary_cells))) Coarsen();
+    arrays_valid_ = false;
+    return AddResult::kAdded;
+  }
   if (!keys_.insert(Key{m.vehicle, m.seq}).second) {
     ++duplicates_;
     return AddResult::kDuplicate;
@@ -263,12 +271,73 @@ BatchSmoother::AddResult BatchSmoother::Add(const RssiMeasurement& m) {
     if (std::make_pair(b.vehicle, b.seq) > std::make_pair(m.vehicle, m.seq)) sorted_ = false;
   }
   meas_.push_back(m);
+  ++count_;
   arrays_valid_ = false;
+  if (options_.summarize_above > 0 && count_ > static_cast<size_t>(options_.summarize_above)) {
+    Summarize();
+  }
   return AddResult::kAdded;
 }
 
 bool BatchSmoother::Contains(uint32_t vehicle, uint64_t seq) const {
   return keys_.count(Key{vehicle, seq}) > 0;
+}
+
+size_t BatchSmoother::CellHash::operator()(const Cell& c) const {
+  uint64_t h = static_cast<uint64_t>(c.ix) * 0x9E3779B97F4A7C15ull;
+  h ^= static_cast<uint64_t>(c.iy) * 0xC2B2AE3D27D4EB4Full + (h << 6) + (h >> 2);
+  h ^= static_cast<uint64_t>(c.iz) * 0x165667B19E3779F9ull + (h << 6) + (h >> 2);
+  return static_cast<size_t>(h);
+}
+
+double BatchSmoother::MeasurementWeight(const RssiMeasurement& m) const {
+  return 1.0 / (m.r_db2 > 0 ? m.r_db2 : options_.r_db2);
+}
+
+BatchSmoother::Cell BatchSmoother::CellOf(const Vec3& p) const {
+  // Nested grids: floor(floor(x / c) / 2) == floor(x / 2c), so coarsening merges whole cells.
+  return Cell{static_cast<int64_t>(std::floor(p[0] / cell_m_)),
+              static_cast<int64_t>(std::floor(p[1] / cell_m_)),
+              static_cast<int64_t>(std::floor(p[2] / cell_m_))};
+}
+
+void BatchSmoother::AddToSummary(const RssiMeasurement& m) {
+  const double w = MeasurementWeight(m);
+  Sums& c = cells_[CellOf(m.sensor)];
+  c.w += w;
+  c.wx += w * m.sensor[0];
+  c.wy += w * m.sensor[1];
+  c.wz += w * m.sensor[2];
+  c.wv += w * m.rssi_dbm;
+  c.wvv += w * m.rssi_dbm * m.rssi_dbm;
+}
+
+void BatchSmoother::Summarize() {
+  summarized_ = true;
+  cell_m_ = options_.summary_cell_m > 0 ? options_.summary_cell_m : 1.0;
+  for (const auto& m : meas_) AddToSummary(m);
+  std::vector<RssiMeasurement>().swap(meas_);  // give the memory back
+  std::unordered_set<Key, KeyHash>().swap(keys_);
+  sorted_ = true;
+  while (cells_.size() > static_cast<size_t>(std::max(1, options_.max_summary_cells))) Coarsen();
+  arrays_valid_ = false;
+}
+
+void BatchSmoother::Coarsen() {
+  std::unordered_map<Cell, Sums, CellHash> merged;
+  merged.reserve(cells_.size() / 2 + 1);
+  const auto half = [](int64_t i) { return i >= 0 ? i / 2 : -((-i + 1) / 2); };  // floor(i / 2)
+  for (const auto& [cell, sums] : cells_) {
+    Sums& c = merged[Cell{half(cell.ix), half(cell.iy), half(cell.iz)}];
+    c.w += sums.w;
+    c.wx += sums.wx;
+    c.wy += sums.wy;
+    c.wz += sums.wz;
+    c.wv += sums.wv;
+    c.wvv += sums.wvv;
+  }
+  cells_.swap(merged);
+  cell_m_ *= 2.0;
 }
 
 Status BatchSmoother::SetPrior(const Vec4& mean) { return SetPrior(mean, options_.p0); }
@@ -291,6 +360,11 @@ Status BatchSmoother::SetInitialGuess(const Vec4& x) {
 void BatchSmoother::Clear() {
   meas_.clear();
   keys_.clear();
+  cells_.clear();
+  count_ = 0;
+  summarized_ = false;
+  cell_m_ = 0;
+  scatter_ = 0;
   sorted_ = true;
   arrays_valid_ = false;
   searched_n_ = 0;
@@ -299,6 +373,34 @@ void BatchSmoother::Clear() {
 void BatchSmoother::PrepareArrays() {
   if (arrays_valid_) return;
   arrays_valid_ = true;
+  if (summarized_) {
+    // One residual per cell at its weighted centroid, in cell order (not arrival order).
+    std::vector<std::pair<Cell, const Sums*>> order;
+    order.reserve(cells_.size());
+    for (const auto& [cell, sums] : cells_) order.emplace_back(cell, &sums);
+    std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) {
+      return std::tie(a.first.ix, a.first.iy, a.first.iz) <
+             std::tie(b.first.ix, b.first.iy, b.first.iz);
+    });
+    const size_t n = order.size();
+    sx_.resize(n);
+    sy_.resize(n);
+    sz_.resize(n);
+    z_.resize(n);
+    w_.resize(n);
+    scatter_ = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const Sums& c = *order[i].second;
+      sx_[i] = c.wx / c.w;
+      sy_[i] = c.wy / c.w;
+      sz_[i] = c.wz / c.w;
+      z_[i] = c.wv / c.w;
+      w_[i] = std::sqrt(c.w);
+      scatter_ += 0.5 * std::max(0.0, c.wvv - c.wv * c.wv / c.w);
+    }
+    return;
+  }
+  scatter_ = 0;
   if (!sorted_) {
     std::sort(meas_.begin(), meas_.end(), [](const RssiMeasurement& a, const RssiMeasurement& b) {
       return a.vehicle != b.vehicle ? a.vehicle < b.vehicle : a.seq < b.seq;
@@ -508,8 +610,8 @@ int GaussNewtonPolish(const RssiBatchCost& cost, const Mat4* prior_info, const V
 
 BatchSummary BatchSmoother::Solve() {
   BatchSummary out;
-  out.measurements = static_cast<int>(meas_.size());
-  if (meas_.empty() && !options_.use_prior) {
+  out.measurements = static_cast<int>(count_);
+  if (count_ == 0 && !options_.use_prior) {
     out.status = Status::kNotInitialized;
     out.mean = last_.mean;
     out.covariance = last_.covariance;
@@ -517,7 +619,8 @@ BatchSummary BatchSmoother::Solve() {
     return out;
   }
   PrepareArrays();
-  const int n = static_cast<int>(meas_.size());
+  const int n = static_cast<int>(sx_.size());  // residuals: measurements or cells
+  out.residuals = n;
 
   const bool have_last = last_.status == Status::kOk || last_.status == Status::kNoConvergence ||
                          last_.status == Status::kRankDeficient;
@@ -593,12 +696,15 @@ BatchSummary BatchSmoother::Solve() {
 
   std::unique_ptr<LmRun> best = run_from(x0, options_.shape);
   out.starts = 1;
-  out.initial_cost = best->summary.initial_cost;
-  const auto misfit = [&](const LmRun& r) { return n > 0 ? 2.0 * r.summary.final_cost / n : 0.0; };
-  const bool due = searched_n_ == 0 || static_cast<size_t>(n) >= 2 * searched_n_;
+  out.initial_cost = best->summary.initial_cost + scatter_;
+  // Per measurement, with the spread inside the cells that the cell residuals omit.
+  const auto misfit = [&](const LmRun& r) {
+    return count_ > 0 ? 2.0 * (r.summary.final_cost + scatter_) / static_cast<double>(count_) : 0.0;
+  };
+  const bool due = searched_n_ == 0 || count_ >= 2 * searched_n_;
   if (options_.global_search && n > 0 &&
       (due || misfit(*best) > options_.misfit_threshold || !best->summary.IsSolutionUsable())) {
-    searched_n_ = static_cast<size_t>(n);
+    searched_n_ = count_;
     out.searched = true;
     for (const Vec4& s : GridStarts(options_.search_starts)) {
       std::unique_ptr<LmRun> r = run_from(s, options_.shape);
@@ -623,7 +729,7 @@ BatchSummary BatchSmoother::Solve() {
 
   const ceres::Solver::Summary& summary = best->summary;
   out.iterations = iterations + polish_iterations;
-  out.final_cost = summary.final_cost;
+  out.final_cost = summary.final_cost + scatter_;
   out.message = summary.message;
   if (!summary.IsSolutionUsable() || !best->x.allFinite()) {
     out.status = Status::kNumericalFailure;

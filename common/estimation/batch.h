@@ -10,10 +10,23 @@
 /// Measurements may arrive in any order and more than once: each (vehicle, seq) counts once, and
 /// Solve() sorts by (vehicle, seq), so the result does not depend on arrival order (bit for bit).
 /// This is how late and backfilled data are absorbed. No DDS, no I/O; Solve() never throws.
+///
+/// Bounded for hours (docs/estimation.md, "Summarised past"): beyond `summarize_above`
+/// measurements the emitter is static, so the past is summarised exactly where it can be. The
+/// measurements are kept as cells of a grid over the receiver position, each the weighted sums of
+/// its measurements (weight, position, value, value squared): sum_i w_i (h(s_i) - z_i)^2 =
+/// W (h(s_bar) - z_bar)^2 + (sum_i w_i z_i^2 - W z_bar^2), exact but for h's curvature across a
+/// cell. The grid doubles its cell size when it holds more than `max_summary_cells` cells, so a
+/// solve costs at most that many residuals and memory stays flat whatever the mission length. The
+/// state is a function of the set of measurements (the switch depends on their number, the cell
+/// size on the cells they occupy), so the estimate still does not depend on arrival order (to
+/// the rounding of the sums, ~1e-12 m). Once summarised, duplicates are the caller's to drop
+/// (fusion's per-vehicle sequence set does): the smoother no longer keeps per-measurement keys.
 
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <unordered_set>
 #include <vector>
 
@@ -60,6 +73,10 @@ struct BatchOptions {
   int search_starts = 3;
   int search_max_measurements = 300;  ///< evenly spaced subsample for the grid
   double misfit_threshold = 2.0;
+  /// Summarised past: measurements kept one by one up to this many (0: always one by one).
+  int summarize_above = 4000;
+  double summary_cell_m = 1.0;   ///< smallest cell of the receiver-position grid [m]
+  int max_summary_cells = 4000;  ///< cells before the grid's cell size doubles
 };
 
 struct BatchSummary {
@@ -72,6 +89,7 @@ struct BatchSummary {
   bool covariance_valid = false;
   bool covariance_fallback = false;
   int measurements = 0;
+  int residuals = 0;  ///< measurements or, once summarised, grid cells in the solve
   int iterations = 0;
   bool searched = false;  ///< the global search ran in this Solve()
   int starts = 1;         ///< Levenberg-Marquardt runs
@@ -90,8 +108,10 @@ class BatchSmoother {
   BatchSmoother& operator=(const BatchSmoother&) = delete;
 
   /// Adds one measurement: kAdded if (vehicle, seq) is new and the values are valid, kDuplicate if
-  /// that key was seen before (the new copy is dropped), kInvalid for NaN/inf/out-of-range values.
+  /// that key was seen before (the new copy is dropped; only while not summarised), kInvalid for
+  /// NaN/inf/out-of-range values.
   AddResult Add(const RssiMeasurement& m);
+  /// Whether (vehicle, seq) was added; once summarised, false for the summarised ones.
   bool Contains(uint32_t vehicle, uint64_t seq) const;
 
   /// Prior mean x0 (and covariance; the options' P0 if omitted). kInvalidInput if not valid.
@@ -103,7 +123,12 @@ class BatchSmoother {
   BatchSummary Solve();
 
   const BatchSummary& last() const { return last_; }
-  size_t size() const { return meas_.size(); }
+  /// Measurements held (one by one or summarised).
+  size_t size() const { return count_; }
+  bool summarized() const { return summarized_; }
+  /// Grid cells of the summary (0 while not summarised) and their size [m].
+  size_t cells() const { return cells_.size(); }
+  double cell_size_m() const { return cell_m_; }
   int64_t duplicates() const { return duplicates_; }
   int64_t invalid() const { return invalid_; }
   const BatchOptions& options() const { return options_; }
@@ -119,6 +144,21 @@ class BatchSmoother {
   struct KeyHash {
     size_t operator()(const Key& k) const;
   };
+  struct Cell {
+    int64_t ix, iy, iz;
+    bool operator==(const Cell& o) const { return ix == o.ix && iy == o.iy && iz == o.iz; }
+  };
+  struct CellHash {
+    size_t operator()(const Cell& c) const;
+  };
+  struct Sums {  // weighted by w = 1 / r
+    double w = 0, wx = 0, wy = 0, wz = 0, wv = 0, wvv = 0;
+  };
+  Cell CellOf(const Vec3& p) const;
+  void AddToSummary(const RssiMeasurement& m);
+  void Summarize();  // moves the measurements into the grid
+  void Coarsen();    // doubles the cell size
+  double MeasurementWeight(const RssiMeasurement& m) const;
   void PrepareArrays();
   /// Best separated grid minima (profile cost over kappa, alpha), at most `starts`.
   std::vector<Vec4> GridStarts(int starts) const;
@@ -129,6 +169,11 @@ class BatchSmoother {
   BatchOptions options_;
   std::vector<RssiMeasurement> meas_;
   std::unordered_set<Key, KeyHash> keys_;
+  size_t count_ = 0;
+  bool summarized_ = false;
+  double cell_m_ = 0;
+  std::unordered_map<Cell, Sums, CellHash> cells_;
+  double scatter_ = 0;  // 1/2 sum over cells of (sum w v^2 - W v_bar^2): the cost the cells omit
   bool sorted_ = true;
   bool arrays_valid_ = false;
   // Structure-of-arrays copy of the sorted measurements for the cost function.

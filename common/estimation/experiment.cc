@@ -127,6 +127,8 @@ FilterRunResult RunFilterExperiment(const FilterExperimentConfig& c, uint64_t se
   bopt.p0 = t.p0;
   bopt.r_db2 = t.r_db2;
   bopt.search_radius_m = c.listen_radius_m;
+  bopt.summarize_above = c.batch_summarize_above;
+  bopt.max_summary_cells = c.batch_max_cells;
   BatchSmoother batch(bopt);
   batch.SetPrior(x0, t.p0);
   Vec4 batch_mean = x0;

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "common/estimation/batch.h"
 #include "common/estimation/estimator.h"
 #include "common/estimation/gaussian_sum.h"
 #include "common/estimation/pf.h"
@@ -50,6 +51,10 @@ struct FilterExperimentConfig {
   GaussianSumOptions gaussian_sum;
   PfOptions pf;
   double batch_every_s = 1.0;  ///< the batch is re-solved (warm start) this often
+  /// The batch smoother's summarised past (BatchOptions): kept one by one up to this many, then
+  /// in at most batch_max_cells grid cells.
+  int batch_summarize_above = BatchOptions{}.summarize_above;
+  int batch_max_cells = BatchOptions{}.max_summary_cells;
   bool run_pf = true;
   bool run_batch = true;
 };

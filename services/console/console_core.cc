@@ -83,6 +83,18 @@ const char* EstimatorName(int e) {
   return "other";
 }
 
+// Every map keyed by a remote id is bounded: a new key beyond kMaxEntities evicts the entry heard
+// from longest ago (docs/operations.md, "Bounded for hours").
+constexpr size_t kMaxEntities = 256;
+template <class Map, class Rx>
+void MakeRoom(Map* m, const typename Map::key_type& key, Rx rx_of) {
+  if (m->size() < kMaxEntities || m->count(key)) return;
+  auto oldest = m->begin();
+  for (auto it = m->begin(); it != m->end(); ++it)
+    if (rx_of(it->second) < rx_of(oldest->second)) oldest = it;
+  m->erase(oldest);
+}
+const auto kRx = [](const auto& v) { return v.rx_ns; };
 }  // namespace
 
 bool ListenAddress::AllInterfacesOrExternal() const {
@@ -138,6 +150,7 @@ void ConsoleState::Changed(int64_t rx_ns) {
 
 bool ConsoleState::OnVehicleState(const msg::VehicleState& v, int64_t rx_ns) {
   if (!Finite({v.x_m(), v.y_m(), v.z_m(), v.psi_rad(), v.speed_mps()})) return false;
+  MakeRoom(&vehicles_, v.vehicle_id(), kRx);
   Vehicle& s = vehicles_[v.vehicle_id()];
   s.last = v;
   s.rx_ns = rx_ns;
@@ -154,6 +167,7 @@ bool ConsoleState::OnPlan(const msg::Plan& p, int64_t rx_ns) {
   if (!Finite({p.x0_m(), p.y0_m(), p.psi0_rad(), p.utility()})) return false;
   for (const auto& q : p.predicted())
     if (!Finite({q.x_m(), q.y_m()})) return false;
+  MakeRoom(&plans_, p.vehicle_id(), kRx);
   auto& s = plans_[p.vehicle_id()];
   s.last = p;
   s.rx_ns = rx_ns;
@@ -165,7 +179,9 @@ bool ConsoleState::OnEstimate(const msg::TargetEstimate& e, int64_t rx_ns) {
   const auto& c = e.covariance();
   if (!Finite({e.mean()[0], e.mean()[1], c[0], c[1], c[4], c[5]}) || c[0] < 0 || c[5] < 0)
     return false;
-  auto& s = estimates_[{e.emitter_id(), static_cast<int>(e.estimator())}];
+  const std::pair<uint32_t, int> key{e.emitter_id(), static_cast<int>(e.estimator())};
+  MakeRoom(&estimates_, key, kRx);
+  auto& s = estimates_[key];
   s.last = e;
   s.rx_ns = rx_ns;
   const Ellipse el = TwoSigmaEllipse(c[0], 0.5 * (c[1] + c[4]), c[5]);
@@ -181,6 +197,7 @@ bool ConsoleState::OnLinkStatus(const msg::LinkStatus& l, int64_t rx_ns) {
   if (!Finite({l.delivery_ratio(), l.distance_m()}) || l.delivery_ratio() < 0 ||
       l.delivery_ratio() > 1)
     return false;
+  MakeRoom(&links_, {l.from_node(), l.to_node()}, kRx);
   links_[{l.from_node(), l.to_node()}] = {l, rx_ns};
   Changed(rx_ns);
   return true;
@@ -195,6 +212,7 @@ bool ConsoleState::OnLinkModel(const msg::LinkModel& m, int64_t rx_ns) {
 
 bool ConsoleState::OnHeartbeat(const msg::Heartbeat& h, int64_t rx_ns) {
   if (!Finite({h.x_m(), h.y_m(), h.z_m()})) return false;
+  MakeRoom(&heartbeats_, h.node_id(), kRx);
   heartbeats_[h.node_id()] = {h, rx_ns};
   Changed(rx_ns);
   return true;
@@ -203,6 +221,7 @@ bool ConsoleState::OnHeartbeat(const msg::Heartbeat& h, int64_t rx_ns) {
 bool ConsoleState::OnHealth(const msg::ServiceHealth& h, int64_t rx_ns) {
   const std::string service = h.service().to_string();
   if (service.empty() || !std::isfinite(h.uptime_s())) return false;
+  MakeRoom(&health_, std::make_pair(h.node_id(), service), kRx);
   auto [it, fresh] = health_.try_emplace(std::make_pair(h.node_id(), service));
   HealthView& s = it->second;
   // Every instance is PID 1 in its own PID namespace: a restart shows as uptime going back.
@@ -226,6 +245,7 @@ bool ConsoleState::OnHealth(const msg::ServiceHealth& h, int64_t rx_ns) {
 }
 
 bool ConsoleState::OnDelivery(const msg::DeliveryReport& d, int64_t rx_ns) {
+  MakeRoom(&delivery_, d.node_id(), [](const auto& v) { return v.second; });
   delivery_[d.node_id()] = {d, rx_ns};
   Changed(rx_ns);
   return true;

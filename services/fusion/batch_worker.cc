@@ -3,6 +3,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <exception>
 
@@ -102,6 +103,7 @@ void BatchWorker::Solve(const BatchJob& job, BatchResult* r) {
   if (first && job.guess) smoother->SetInitialGuess(*job.guess);
   r->summary = smoother->Solve();
   r->measurements = smoother->size();
+  r->residuals = static_cast<uint64_t>(std::max(0, r->summary.residuals));
 }
 
 }  // namespace meshsense::fusion

@@ -22,6 +22,7 @@ struct BatchResult {
   uint32_t emitter_id = 0;
   estimation::BatchSummary summary;
   uint64_t measurements = 0;  ///< measurements in the solve
+  uint64_t residuals = 0;     ///< measurements or summary cells (batch.h)
   uint64_t late = 0;
   int64_t newest_stamp_ns = 0;
   double solve_s = 0;  ///< wall time of the solve [s]

@@ -233,6 +233,8 @@ class FusionNode final : public Node {
     for (const auto& r : results_) {
       core_->BatchDone(r.emitter_id);
       batch_runs_->fetch_add(1, std::memory_order_relaxed);
+      solve_us_max_ = std::max<uint64_t>(solve_us_max_, static_cast<uint64_t>(r.solve_s * 1e6));
+      residuals_max_ = std::max(residuals_max_, r.residuals);
       const auto st = r.summary.status;
       if (st != estimation::Status::kOk && st != estimation::Status::kNoConvergence &&
           st != estimation::Status::kRankDeficient) {
@@ -269,6 +271,12 @@ class FusionNode final : public Node {
     h.Set("emitters", core_->emitters());
     h.Set("journal_syncs", core_->journal().syncs());
     h.Set("journal_io_errors", core_->journal().io_errors());
+    // The slowest batch solve and the largest one (residuals) since the last report: flat over
+    // hours because the smoother summarises the past (docs/estimation.md).
+    h.Set("batch_solve_us", solve_us_max_);
+    h.Set("batch_residuals", residuals_max_);
+    solve_us_max_ = 0;
+    residuals_max_ = 0;
     msg::DeliveryReport report;
     report.node_id(s_.node_id());
     report.stamp_ns(s_.clock().Valid() ? s_.clock().NowNs() : WallNowNs());
@@ -290,6 +298,7 @@ class FusionNode final : public Node {
   }
 
   static constexpr size_t kFlushBytes = 32 * 1024;
+  uint64_t solve_us_max_ = 0, residuals_max_ = 0;  // since the last Gauges()
 
   Service& s_;
   NodeOptions options_;

@@ -209,6 +209,13 @@ void RegisterEstimationCommands(CLI::App& app) {
       ->check(CLI::Range(10.0, 10000.0));
   cmd->add_option("--batch-every", cfg->batch_every_s, "re-solve the batch every ... [s]")
       ->check(CLI::Range(0.2, 36000.0));
+  cmd->add_option("--batch-summarize-above", cfg->batch_summarize_above,
+                  "batch smoother: measurements kept one by one before the past is summarised "
+                  "in grid cells (0: never)")
+      ->check(CLI::Range(0, 100000000));
+  cmd->add_option("--batch-max-cells", cfg->batch_max_cells,
+                  "batch smoother: grid cells of the summarised past before the cells double")
+      ->check(CLI::Range(1, 100000000));
   cmd->add_option("--first-run", ff->first_run,
                   "index of the first run (runs first-run .. first-run + runs - 1 of the seed; "
                   "the defaults were tuned on runs 1000-1299 of seed 1)")

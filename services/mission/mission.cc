@@ -782,8 +782,13 @@ void Mission::WriteReport(const std::string& outcome) {
   std::ofstream(out_ + "/report.json") << report.dump(2) << "\n";
   std::ofstream(out_ + "/timeseries.json") << BuildTimeSeries(in).dump() << "\n";
   if (f_.soak) {
-    json soak = BuildSoakReport(in, faults_injected_, fault_log_,
-                                obs_->Memory(start_ns_ + 60'000'000'000LL));
+    // Warm-up: the first minute, or the first fifth of a long soak (pools, discovery, the batch
+    // smoothers reaching their summarised size, docs/estimation.md).
+    const int64_t warmup_ns =
+        std::max<int64_t>(60'000'000'000LL, static_cast<int64_t>(duration_s_ * 0.2e9));
+    json soak =
+        BuildSoakReport(in, faults_injected_, fault_log_, obs_->Memory(start_ns_ + warmup_ns),
+                        obs_->SolveTimes(), start_ns_ + warmup_ns);
     json skipped = json::object();
     for (const auto& k : f_.faults)
       if (k == "discovery")

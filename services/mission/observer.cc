@@ -1,5 +1,7 @@
 #include "observer.h"
 
+#include <algorithm>
+
 namespace meshsense::mission {
 
 namespace {
@@ -94,7 +96,12 @@ Observer::Observer(dds::Participant& p)
         m[name] = c.value();
         per[name] = c.value();
       }
-      rss_[key].emplace_back(sim_ns_, h.rss_bytes());
+      rss_[key].push_back(RssSample{sim_ns_, h.rss_bytes(), inst.count});
+      if (key.second == "fusion") {
+        auto it = per.find("batch_solve_us");
+        if (it != per.end() && it->second > 0)
+          solve_us_[key.first].emplace_back(sim_ns_, it->second);
+      }
     }
   });
 }
@@ -150,20 +157,55 @@ std::map<std::pair<uint32_t, std::string>, std::map<std::string, uint64_t>> Obse
   return health_;
 }
 
-std::map<std::pair<uint32_t, std::string>, std::pair<uint64_t, uint64_t>> Observer::Memory(
-    int64_t after_ns) const {
+std::map<std::pair<uint32_t, std::string>, MemoryStats> Observer::Memory(int64_t after_ns) const {
+  constexpr double kInstanceWarmupH = 10.0 / 60.0;
   std::lock_guard<std::mutex> lock(mutex_);
-  std::map<std::pair<uint32_t, std::string>, std::pair<uint64_t, uint64_t>> out;
+  std::map<std::pair<uint32_t, std::string>, MemoryStats> out;
   for (const auto& [key, series] : rss_) {
-    uint64_t first = 0, max = 0;
-    for (const auto& [t, rss] : series) {
-      if (t < after_ns) continue;
-      if (first == 0) first = rss;
-      max = std::max(max, rss);
+    MemoryStats m;
+    std::map<uint32_t, std::vector<std::pair<double, double>>> by_instance;  // (h, MB)
+    for (const auto& s : series) {
+      if (s.t_ns < after_ns) continue;
+      if (m.first == 0) m.first = s.bytes;
+      m.max = std::max(m.max, s.bytes);
+      by_instance[s.instance].emplace_back(s.t_ns / 3.6e12, s.bytes / 1e6);
     }
-    if (first > 0) out[key] = {first, max};
+    if (m.first == 0) continue;
+    // Each process's own warm-up (a restarted fusion replays its journal and re-summarises) is
+    // its first 10 minutes: left out of its slope.
+    for (auto& [inst, pts] : by_instance) {
+      const double t0 = pts.front().first;
+      pts.erase(pts.begin(), std::find_if(pts.begin(), pts.end(), [t0](const auto& p) {
+                  return p.first >= t0 + kInstanceWarmupH;
+                }));
+    }
+    const std::vector<std::pair<double, double>>* longest = nullptr;
+    double span = -1;
+    for (const auto& [inst, pts] : by_instance) {
+      if (pts.empty()) continue;
+      const double sp = pts.back().first - pts.front().first;
+      if (sp > span) span = sp, longest = &pts;
+    }
+    if (longest && longest->size() >= 3) {
+      double st = 0, sm = 0;
+      for (const auto& [t, mb] : *longest) st += t, sm += mb;
+      const double n = static_cast<double>(longest->size());
+      st /= n;
+      sm /= n;
+      double stt = 0, stm = 0;
+      for (const auto& [t, mb] : *longest) stt += (t - st) * (t - st), stm += (t - st) * (mb - sm);
+      m.slope_mb_per_h = stt > 0 ? stm / stt : 0;
+      m.span_h = span;
+      m.samples = static_cast<int>(longest->size());
+    }
+    out[key] = m;
   }
   return out;
+}
+
+std::map<uint32_t, std::vector<std::pair<int64_t, uint64_t>>> Observer::SolveTimes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return solve_us_;
 }
 
 std::map<uint32_t, Eigen::Vector3d> Observer::LatestPositions() const {

@@ -51,6 +51,17 @@ struct PlanSample {
   bool extrapolated;
 };
 
+/// Resident memory of one service after warm-up: the first value and the largest, and the least
+/// squares slope of the longest-running process instance's samples after its own first 10 minutes
+/// (a restart starts a new instance, whose memory starts low again; the slope of one process is
+/// what a leak shows as).
+struct MemoryStats {
+  uint64_t first = 0, max = 0;
+  double slope_mb_per_h = 0;  ///< of the longest instance, after warm-up
+  double span_h = 0;          ///< how long that instance ran after warm-up [h]
+  int samples = 0;
+};
+
 class Observer {
  public:
   explicit Observer(dds::Participant& p);
@@ -67,9 +78,11 @@ class Observer {
   std::map<uint32_t, std::vector<PlanSample>> Plans() const;
   /// Latest counters per (node, service).
   std::map<std::pair<uint32_t, std::string>, std::map<std::string, uint64_t>> Health() const;
-  /// Largest resident memory seen per (node, service) after `after_ns` of sim time, and the first.
-  std::map<std::pair<uint32_t, std::string>, std::pair<uint64_t, uint64_t>> Memory(
-      int64_t after_ns) const;
+  /// Resident memory per (node, service) after `after_ns` of sim time (see MemoryStats).
+  std::map<std::pair<uint32_t, std::string>, MemoryStats> Memory(int64_t after_ns) const;
+  /// Fusion's batch solve time [us] (its `batch_solve_us` gauge: the slowest solve of each
+  /// health period) over sim time, per fusion node.
+  std::map<uint32_t, std::vector<std::pair<int64_t, uint64_t>>> SolveTimes() const;
   /// The fusion center's latest per-vehicle delivery.
   std::map<uint32_t, DeliverySample> Deliveries() const;
   /// Latest truth position of every aircraft.
@@ -89,7 +102,13 @@ class Observer {
   std::map<std::pair<uint32_t, uint32_t>, std::vector<LinkSample>> links_;
   std::map<uint32_t, std::vector<PlanSample>> plans_;
   std::map<std::pair<uint32_t, std::string>, std::map<std::string, uint64_t>> health_;
-  std::map<std::pair<uint32_t, std::string>, std::vector<std::pair<int64_t, uint64_t>>> rss_;
+  struct RssSample {
+    int64_t t_ns;
+    uint64_t bytes;
+    uint32_t instance;
+  };
+  std::map<std::pair<uint32_t, std::string>, std::vector<RssSample>> rss_;
+  std::map<uint32_t, std::vector<std::pair<int64_t, uint64_t>>> solve_us_;
   /// Counters per process instance (see instance_), for totals across restarts.
   std::map<std::pair<uint32_t, std::string>, std::map<uint32_t, std::map<std::string, uint64_t>>>
       by_pid_;

@@ -454,9 +454,10 @@ json BuildTimeSeries(const ReportInput& in) {
   return t;
 }
 
-json BuildSoakReport(
-    const ReportInput& in, int faults_injected, const std::vector<json>& faults,
-    const std::map<std::pair<uint32_t, std::string>, std::pair<uint64_t, uint64_t>>& memory) {
+json BuildSoakReport(const ReportInput& in, int faults_injected, const std::vector<json>& faults,
+                     const std::map<std::pair<uint32_t, std::string>, MemoryStats>& memory,
+                     const std::map<uint32_t, std::vector<std::pair<int64_t, uint64_t>>>& solve_us,
+                     int64_t warmup_end_ns) {
   json base = BuildReport(in);
   json s;
   s["duration_s"] = in.duration_s;
@@ -507,15 +508,55 @@ json BuildSoakReport(
   s["rejected_inputs"] = rejected;
   json mem = json::object();
   bool within = true;
+  // The slope of a process that ran at least half an hour after warm-up (shorter ones: noise).
+  double slope_max = 0;
+  bool have_slope = false;
   for (const auto& [key, v] : memory) {
     const double growth =
-        v.first > 0 ? static_cast<double>(v.second) / static_cast<double>(v.first) - 1.0 : 0.0;
-    mem[std::to_string(key.first) + "-" + key.second] = {
-        {"after_warmup", v.first}, {"max", v.second}, {"growth", growth}};
+        v.first > 0 ? static_cast<double>(v.max) / static_cast<double>(v.first) - 1.0 : 0.0;
+    mem[std::to_string(key.first) + "-" + key.second] = {{"after_warmup", v.first},
+                                                         {"max", v.max},
+                                                         {"growth", growth},
+                                                         {"slope_mb_per_h", v.slope_mb_per_h},
+                                                         {"slope_span_h", v.span_h}};
     if (growth > 0.10) within = false;
+    if (v.span_h >= 0.5) {
+      slope_max = have_slope ? std::max(slope_max, v.slope_mb_per_h) : v.slope_mb_per_h;
+      have_slope = true;
+    }
   }
   s["memory"] = mem;
   s["memory_within_10pct"] = within;
+  s["memory_slope_mb_per_h_max"] = have_slope ? json(slope_max) : json(nullptr);
+  // Fusion's batch solve time after warm-up: the first quarter against the last (flat when the
+  // smoother's cost is bounded, docs/estimation.md).
+  json solve = json::object();
+  for (const auto& [node, series] : solve_us) {
+    std::vector<std::pair<int64_t, uint64_t>> after;
+    for (const auto& p : series)
+      if (p.first >= warmup_end_ns) after.push_back(p);
+    if (after.size() < 8) continue;
+    const auto median_ms = [](std::vector<double> v) {
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
+    const size_t q = after.size() / 4;
+    std::vector<double> first, last;
+    double max_ms = 0;
+    for (size_t i = 0; i < after.size(); ++i) {
+      const double ms = after[i].second / 1000.0;
+      max_ms = std::max(max_ms, ms);
+      if (i < q) first.push_back(ms);
+      if (i >= after.size() - q) last.push_back(ms);
+    }
+    const double a = median_ms(first), b = median_ms(last);
+    solve[std::to_string(node)] = {{"first_quarter_median_ms", a},
+                                   {"last_quarter_median_ms", b},
+                                   {"last_over_first", a > 0 ? b / a : 0.0},
+                                   {"max_ms", max_ms},
+                                   {"periods", after.size()}};
+  }
+  s["fusion_solve"] = solve;
   s["outcome"] = in.outcome;
   return s;
 }

@@ -48,7 +48,9 @@ nlohmann::json BuildReport(const ReportInput& in);
 nlohmann::json BuildTimeSeries(const ReportInput& in);
 nlohmann::json BuildSoakReport(
     const ReportInput& in, int faults_injected, const std::vector<nlohmann::json>& faults,
-    const std::map<std::pair<uint32_t, std::string>, std::pair<uint64_t, uint64_t>>& memory);
+    const std::map<std::pair<uint32_t, std::string>, MemoryStats>& memory,
+    const std::map<uint32_t, std::vector<std::pair<int64_t, uint64_t>>>& solve_us,
+    int64_t warmup_end_ns);
 /// The Python script that draws mission.png, errors.png and links.png from DIR/timeseries.json.
 std::string PlotScript();
 

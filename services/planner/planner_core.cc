@@ -91,6 +91,20 @@ void PlannerCore::OnPlan(const PlanRecord& p) {
 }
 
 void PlannerCore::OnEstimate(uint32_t emitter, const EstimateRecord& e) {
+  if (!estimates_.count(emitter) && estimates_.size() >= kMaxEmitters) {
+    // Bounded (docs/operations.md): a new emitter beyond the limit replaces the one whose newest
+    // estimate is the oldest. Vehicle ids are bounded by validation (the mission's list).
+    const auto newest = [](const std::map<bool, EstimateRecord>& by) {
+      int64_t t = 0;
+      for (const auto& [kind, r] : by) t = std::max(t, r.stamp_ns);
+      return t;
+    };
+    auto oldest = estimates_.begin();
+    for (auto it = estimates_.begin(); it != estimates_.end(); ++it)
+      if (newest(it->second) < newest(oldest->second)) oldest = it;
+    if (newest(oldest->second) >= e.stamp_ns) return;  // older than everything held
+    estimates_.erase(oldest);
+  }
   auto& slot = estimates_[emitter][e.batch];
   if (e.stamp_ns < slot.stamp_ns) return;
   slot = e;

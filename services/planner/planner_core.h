@@ -188,6 +188,9 @@ class PlannerCore {
                           const Eigen::Vector2d& goal, std::vector<double>* rates) const;
 
   const std::map<uint32_t, PlanRecord>& plans() const { return plans_; }
+  /// Emitters with an estimate held (at most 64).
+  size_t emitters_tracked() const { return estimates_.size(); }
+  bool tracks_emitter(uint32_t id) const { return estimates_.count(id) > 0; }
   uint32_t last_planned_epoch() const { return last_planned_; }
 
  private:
@@ -203,6 +206,7 @@ class PlannerCore {
   std::map<uint32_t, Observed> states_;
   std::map<uint32_t, PlanRecord> plans_;  // latest plan per vehicle (highest epoch)
   std::map<uint32_t, std::map<bool, EstimateRecord>> estimates_;
+  static constexpr size_t kMaxEmitters = 64;  // emitters tracked (the oldest is forgotten)
   uint32_t last_planned_ = 0;
   planning::Formation formation_;  // the last epoch's, for hysteresis
 };

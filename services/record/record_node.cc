@@ -9,6 +9,11 @@ using eprosima::fastrtps::types::ReturnCode_t;
 namespace meshsense::record {
 
 namespace fdds = eprosima::fastdds::dds;
+
+namespace {
+constexpr size_t kMaxCachedWriters = 1024;  // writers remembered per topic (a cache)
+}  // namespace
+
 using eprosima::fastrtps::rtps::GUID_t;
 using eprosima::fastrtps::rtps::WriterDiscoveryInfo;
 
@@ -106,6 +111,9 @@ void RecordNode::OnSample(Subscription& sub, const dds::RawSample& sample,
       s_.health().Reject("unknown_partition",
                          sub.topic->name + " from a writer not yet discovered: partition unknown");
     channel = recorder_->Channel({sub.topic->name, sub.topic->type, sub.topic->idl, partition});
+    // A cache of writer -> channel: restarted services come back as new writers, so over a
+    // long recording it is emptied now and then (entries are found again from the partition).
+    if (sub.channels.size() >= kMaxCachedWriters) sub.channels.clear();
     if (known) sub.channels.emplace(writer, channel);
   }
   try {

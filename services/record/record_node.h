@@ -48,7 +48,7 @@ class RecordNode final : public Node {
   struct Subscription {
     const dds::TopicInfo* topic;
     std::unique_ptr<dds::Reader<dds::RawSample>> reader;
-    std::map<eprosima::fastrtps::rtps::GUID_t, uint16_t> channels;  // by writer
+    std::map<eprosima::fastrtps::rtps::GUID_t, uint16_t> channels;  // by writer (a bounded cache)
   };
   void OnSample(Subscription& sub, const dds::RawSample& sample,
                 const eprosima::fastdds::dds::SampleInfo& info);

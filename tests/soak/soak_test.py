@@ -43,11 +43,24 @@ check(s["failsafe_engagements"] >= 1, f"gateway loiter engaged {s['failsafe_enga
 check(s["max_estimate_gap_s"] <= 10, f"max estimate gap outside partitions {s['max_estimate_gap_s']:.1f} s <= 10 s")
 grown = {k: v for k, v in s.get("memory", {}).items() if v["growth"] > 0.10}
 check(s.get("memory_within_10pct", False), f"resident memory within 10% of its value after warm-up (over: {grown})")
+slopes = {k: round(v["slope_mb_per_h"], 3) for k, v in s.get("memory", {}).items() if v["slope_span_h"] >= 0.5}
+print(f"memory slope after warm-up [MB/h] per process (instances that ran >= 0.5 h): {slopes}")
+if duration >= 3600:
+    # Bounded for hours (docs/operations.md): no process grows by 1 MB an hour, and the batch
+    # smoother's cost does not grow with the mission (docs/estimation.md, summarised past).
+    check(s["memory_slope_mb_per_h_max"] is not None and s["memory_slope_mb_per_h_max"] < 1.0,
+          f"largest resident-memory slope {s['memory_slope_mb_per_h_max']} MB/h < 1 MB/h ({slopes})")
+    for node, f in s["fusion_solve"].items():
+        check(f["last_quarter_median_ms"] <= 1.5 * f["first_quarter_median_ms"] + 1.0,
+              f"fusion {node} batch solve time flat: median {f['first_quarter_median_ms']:.2f} ms "
+              f"in the first quarter, {f['last_quarter_median_ms']:.2f} ms in the last")
+    check(len(s["fusion_solve"]) > 0, "fusion reported its batch solve times")
 # No leaked processes or namespaces.
 left = subprocess.run(["pgrep", "-f", out], capture_output=True, text=True).stdout.split()
 check(not left, f"no process of the soak left running ({left})")
 ns = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
 check(f"ms{p.pid}-" not in ns, "the soak's network namespaces are removed")
 print(json.dumps({k: s[k] for k in ("duration_s", "faults_injected", "restarts", "measurements",
-                                     "max_estimate_gap_s", "failsafe_engagements", "rejected_inputs")}))
+                                     "max_estimate_gap_s", "failsafe_engagements", "rejected_inputs",
+                                     "memory_slope_mb_per_h_max", "fusion_solve")}))
 sys.exit(1 if failures else 0)

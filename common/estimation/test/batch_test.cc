@@ -2,6 +2,7 @@
 // noiseless data, order independence, duplicate rejection, invalid input.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numeric>
 #include <vector>
@@ -372,6 +373,95 @@ TEST(BatchSmoother, EstimateDoesNotDependOnTheSolvesBefore) {
                 static_cast<unsigned long long>(seed), a.measurements, d);
     EXPECT_LT(d, 1e-9) << "seed " << seed;  // measured 1e-14 to 3e-11 m
   }
+}
+
+// The summarised past (batch.h): a long flight in a bounded grid gives the full batch's estimate.
+TEST(BatchSmoother, SummarisedPastKeepsTheFullBatchEstimate) {
+  for (uint64_t seed : {21u, 22u, 23u}) {
+    const auto ms = Flight(models::kSigmaDb, seed, 1800);  // 9000 measurements
+    BatchOptions full_o;
+    full_o.summarize_above = 0;
+    BatchOptions sum_o;
+    sum_o.summarize_above = 1000;
+    sum_o.max_summary_cells = 2000;
+    BatchSmoother full(full_o), sum(sum_o);
+    const Vec4 x0(kTruth[0] - 100, kTruth[1] + 100, 11.5, 3.5);
+    ASSERT_EQ(full.SetPrior(x0), Status::kOk);
+    ASSERT_EQ(sum.SetPrior(x0), Status::kOk);
+    for (const auto& m : ms) {
+      ASSERT_EQ(full.Add(m), BatchSmoother::AddResult::kAdded);
+      ASSERT_EQ(sum.Add(m), BatchSmoother::AddResult::kAdded);
+    }
+    ASSERT_TRUE(sum.summarized());
+    EXPECT_FALSE(full.summarized());
+    EXPECT_EQ(sum.size(), ms.size());
+    EXPECT_LE(sum.cells(), 2000u);
+    const BatchSummary f = full.Solve(), s = sum.Solve();
+    ASSERT_EQ(f.status, Status::kOk) << f.message;
+    ASSERT_EQ(s.status, Status::kOk) << s.message;
+    EXPECT_EQ(s.measurements, static_cast<int>(ms.size()));
+    EXPECT_LE(s.residuals, 2000);
+    const double sd = std::sqrt(f.covariance(0, 0) + f.covariance(1, 1));
+    const double d = (s.mean - f.mean).head<2>().norm();
+    std::printf("seed %d cell %.0f m cells %zu: moved %.3f m, sd %.3f m, error %.3f vs %.3f m\n",
+                static_cast<int>(seed), sum.cell_size_m(), sum.cells(), d, sd,
+                (s.mean - kTruth).head<2>().norm(), (f.mean - kTruth).head<2>().norm());
+    EXPECT_LT(d, 0.05 * sd) << "seed " << seed << " cell " << sum.cell_size_m() << " m";
+    // The same cost: the cells' residuals plus the spread inside them (which includes the
+    // model's variation across a cell, so a little more).
+    EXPECT_NEAR(s.final_cost, f.final_cost, 0.05 * f.final_cost);
+    EXPECT_NEAR(std::sqrt(s.covariance(0, 0) + s.covariance(1, 1)), sd, 0.05 * sd);
+  }
+}
+
+TEST(BatchSmoother, SummarisedPastDoesNotDependOnArrivalOrder) {
+  const auto ms = Flight(models::kSigmaDb, 24, 1200);
+  BatchOptions o;
+  o.summarize_above = 300;
+  o.max_summary_cells = 250;
+  BatchSmoother a(o), b(o);
+  for (const auto& m : ms) a.Add(m);
+  std::vector<size_t> idx(ms.size());
+  std::iota(idx.begin(), idx.end(), 0);
+  Rng rng(5);
+  for (size_t i = idx.size() - 1; i > 0; --i) std::swap(idx[i], idx[rng.Next() % (i + 1)]);
+  for (size_t k = 0; k < idx.size(); ++k) {
+    b.Add(ms[idx[k]]);
+    if (k % 1000 == 999) b.Solve();  // solves in between change nothing
+  }
+  ASSERT_TRUE(a.summarized() && b.summarized());
+  EXPECT_EQ(a.cells(), b.cells());
+  EXPECT_EQ(a.cell_size_m(), b.cell_size_m());
+  const Vec4 x0(kTruth[0] + 80, kTruth[1] + 60, 11.5, 3.5);
+  a.SetPrior(x0);
+  b.SetPrior(x0);
+  const BatchSummary sa = a.Solve(), sb = b.Solve();
+  ASSERT_EQ(sa.status, Status::kOk);
+  EXPECT_LT((sa.mean - sb.mean).head<2>().norm(), 1e-9);
+}
+
+TEST(BatchSmoother, SummarisedPastStaysBoundedForHours) {
+  // 10 hours at 5 Hz: memory and residuals bounded by the cells, not by the measurements.
+  Rng rng(25);
+  WaypointOptions wo;
+  wo.center = kTruth.head<2>();
+  const Trajectory tr = WaypointPattern(wo, models::Pose2{-300, 200, 0.5}, 36000, 0.2, rng);
+  BeaconOptions bo;
+  bo.sigma_db = models::kSigmaDb;
+  BatchSmoother b;  // the defaults fusion runs with
+  size_t added = 0;
+  for (const auto& m : SimulateBeacons(tr, kTruth, bo, rng)) {
+    b.Add(m);
+    ++added;
+  }
+  ASSERT_GT(added, 100000u);
+  EXPECT_TRUE(b.summarized());
+  EXPECT_EQ(b.size(), added);
+  EXPECT_LE(b.cells(), static_cast<size_t>(BatchOptions{}.max_summary_cells));
+  const BatchSummary s = b.Solve();
+  ASSERT_EQ(s.status, Status::kOk) << s.message;
+  EXPECT_LE(s.residuals, BatchOptions{}.max_summary_cells);
+  EXPECT_LT((s.mean - kTruth).head<2>().norm(), 5.0);
 }
 }  // namespace
 }  // namespace meshsense::estimation

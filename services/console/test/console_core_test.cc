@@ -100,6 +100,27 @@ TEST(ConsoleState, TrackKeepsSpacingAndIsThinnedWhenFull) {
   EXPECT_DOUBLE_EQ(track.back()[0].get<double>(), 1000.0);  // the newest point is kept
 }
 
+TEST(ConsoleState, MapsKeyedByRemoteIdsStayBoundedAndKeepTheNewest) {
+  // A publisher cycling through ids (or hours of restarts) must not grow the console's state:
+  // beyond 256 vehicles or services the one heard from longest ago is forgotten.
+  ConsoleState s;
+  for (uint32_t id = 1; id <= 2000; ++id) {
+    const int64_t t = kS + static_cast<int64_t>(id) * 1000000;
+    ASSERT_TRUE(s.OnVehicleState(Vehicle(id, 1.0 * id, 0), t));
+    ASSERT_TRUE(s.OnHealth(Health(id, "ingest", 1.0), t));
+  }
+  const auto j = s.Snapshot(kS + 3000000000LL);
+  EXPECT_EQ(j["vehicles"].size(), 256u);
+  EXPECT_EQ(j["health"].size(), 256u);
+  bool newest = false, oldest = false;
+  for (const auto& v : j["vehicles"]) {
+    newest = newest || v["x"].get<double>() == 2000.0;
+    oldest = oldest || v["x"].get<double>() == 1.0;
+  }
+  EXPECT_TRUE(newest);
+  EXPECT_FALSE(oldest);
+}
+
 TEST(ConsoleState, MalformedSamplesAreRefused) {
   ConsoleState s;
   const double nan = std::numeric_limits<double>::quiet_NaN();

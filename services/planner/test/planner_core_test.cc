@@ -115,6 +115,23 @@ TEST(EpochProtocol, MissingHigherPriorityPlanIsExtrapolatedAtTheDeadline) {
   for (int i = 5; i < 10; ++i) EXPECT_EQ(start[0][i], 0.0);
 }
 
+TEST(PlannerState, EmittersTrackedStayBoundedAndTheStalestIsForgotten) {
+  PlannerCore core(Config(1));
+  for (uint32_t id = 1; id <= 200; ++id) {
+    EstimateRecord e = Emitter(10.0 * id, 0);
+    e.stamp_ns = (1000 + id) * kSec;
+    core.OnEstimate(id, e);
+  }
+  EXPECT_EQ(core.emitters_tracked(), 64u);
+  EXPECT_TRUE(core.tracks_emitter(200));
+  EXPECT_FALSE(core.tracks_emitter(1));
+  EstimateRecord stale = Emitter(0, 0);
+  stale.stamp_ns = 10 * kSec;  // older than everything held: not taken
+  core.OnEstimate(500, stale);
+  EXPECT_FALSE(core.tracks_emitter(500));
+  EXPECT_EQ(core.emitters_tracked(), 64u);
+}
+
 TEST(EpochProtocol, UnknownHigherPriorityVehicleIsAssumedAbsent) {
   PlannerCore two(Config(2));
   two.OnEstimate(7, Emitter(300, 200));
