@@ -86,7 +86,12 @@ IngestCore::IngestCore(const IngestOptions& options, Health& health)
       journal_errors_(health.Counter("journal_errors")),
       backfill_samples_(health.Counter("backfill_samples")),
       backfill_chunks_(health.Counter("backfill_chunks")),
-      backfill_lost_(health.Counter("backfill_lost")) {
+      backfill_lost_(health.Counter("backfill_lost")),
+      backfill_expired_(health.Counter("backfill_expired")),
+      journal_segments_(health.Counter("journal_segments")),
+      journal_rotations_(health.Counter("journal_rotations")),
+      journal_deleted_(health.Counter("journal_deleted_segments")),
+      first_seq_(health.Counter("first_seq")) {
   // Every kind of bad line has its counter from the start, in a fixed order.
   for (size_t k = 1; k < receiver::kLineErrorKinds; ++k)
     health.Counter(receiver::LineErrorName(static_cast<receiver::LineError>(k)));
@@ -94,33 +99,74 @@ IngestCore::IngestCore(const IngestOptions& options, Health& health)
   jo.kind = io::kIngestJournal;
   jo.max_record_bytes = io::kSampleRecordBytes;
   uint64_t foreign = 0, out_of_order = 0;
+  bool any = false;
   journal_ = std::make_unique<io::Journal>(jo, [&](uint64_t offset, const char* p, size_t n) {
     io::SampleRecord r;
     if (!io::DecodeSample(p, n, &r) || r.vehicle_id != options_.vehicle_id || r.seq == 0) {
       ++foreign;
       return;
     }
-    if (r.seq <= offsets_.size()) {
+    if (!any) {
+      any = true;
+      base_seq_ = r.seq;  // the oldest seq retained
+    } else if (r.seq < base_seq_ + offsets_.size()) {
       ++out_of_order;  // a seq the journal already holds: keep the first
       return;
     }
-    if (r.seq > offsets_.size() + 1) offsets_.resize(r.seq - 1, kMissing);
+    while (base_seq_ + offsets_.size() < r.seq) offsets_.push_back(kMissing);
     offsets_.push_back(offset);
   });
-  last_seq_ = offsets_.size();
+  last_seq_ = base_seq_ + offsets_.size() - 1;
+  // Seqs below the oldest retained one: expired when older segments were deleted, else (nothing
+  // ever deleted) simply not in the journal.
+  first_retained_ = journal_->first_retained_offset();
+  changes_seen_ = journal_->rotations() + journal_->deleted_segments();
+  if (io::Journal::SegmentOf(first_retained_) > 0) expired_below_ = base_seq_;
   const auto& rec = journal_->recovery();
   health.Set("journal_records", rec.records);
   health.Set("journal_torn_bytes", rec.torn_bytes);
   health.Set("journal_corrupt_bytes", rec.corrupt_bytes);
   health.Set("last_seq", last_seq_);
+  UpdateJournalGauges();
   if (foreign > 0 || out_of_order > 0)
     spdlog::warn("journal {}: {} records of another vehicle or undecodable, {} repeated seqs",
                  journal_->path(), foreign, out_of_order);
   if (rec.torn_bytes > 0 || rec.corrupt_bytes > 0)
     spdlog::warn("journal {}: cut a torn tail of {} bytes, skipped {} corrupt bytes in {} regions",
                  journal_->path(), rec.torn_bytes, rec.corrupt_bytes, rec.corrupt_regions);
-  offsets_.reserve(offsets_.size() + (1 << 16));
+  if (rec.orphaned_segments > 0)
+    spdlog::warn(
+        "journal {}: the file was deleted but {} newer segments were left; renamed them "
+        "to *.orphaned and started a new journal",
+        journal_->path(), rec.orphaned_segments);
+  if (expired_below_ > 1)
+    spdlog::info("journal {}: {} segments retained, seqs {}..{} (older ones deleted by retention)",
+                 journal_->path(), journal_->segments(), base_seq_, last_seq_);
   tokens_ = static_cast<double>(kChunkSamples);
+}
+
+void IngestCore::UpdateJournalGauges() {
+  journal_segments_.store(journal_->segments(), std::memory_order_relaxed);
+  journal_rotations_.store(journal_->rotations(), std::memory_order_relaxed);
+  journal_deleted_.store(journal_->deleted_segments(), std::memory_order_relaxed);
+  first_seq_.store(base_seq_, std::memory_order_relaxed);
+}
+
+void IngestCore::AfterFlush() {
+  const uint64_t changes = journal_->rotations() + journal_->deleted_segments();
+  if (changes == changes_seen_) return;
+  changes_seen_ = changes;
+  const uint64_t first = journal_->first_retained_offset();
+  if (first != first_retained_) {
+    // Segments were deleted: their seqs leave the index (and are answered as expired).
+    first_retained_ = first;
+    while (!offsets_.empty() && (offsets_.front() == kMissing || offsets_.front() < first)) {
+      offsets_.pop_front();
+      ++base_seq_;
+    }
+    expired_below_ = base_seq_;
+  }
+  UpdateJournalGauges();
 }
 
 IngestCore::~IngestCore() = default;
@@ -128,6 +174,7 @@ IngestCore::~IngestCore() = default;
 void IngestCore::Sync() {
   journal_->Flush();
   journal_->Sync();
+  AfterFlush();
 }
 
 void IngestCore::OnVehicleState(const msg::VehicleState& s, int64_t now_ns) {
@@ -162,6 +209,7 @@ void IngestCore::OnBytes(const char* data, size_t n, int64_t arrival_ns,
   if (out->empty()) return;
   // Journal before publish: once write(2) returned, a crash of this process loses nothing.
   if (!journal_->Flush()) journal_errors_.fetch_add(1, std::memory_order_relaxed);
+  AfterFlush();
   health_.Set("last_seq", last_seq_);
 }
 
@@ -206,9 +254,11 @@ void IngestCore::OnLine(std::string_view line, int64_t arrival_ns,
 }
 
 bool IngestCore::ReadSample(uint64_t seq, msg::RssiSample* out) const {
-  if (seq == 0 || seq > offsets_.size() || offsets_[seq - 1] == kMissing) return false;
+  if (seq < base_seq_ || seq > last_seq_) return false;
+  const uint64_t offset = offsets_[seq - base_seq_];
+  if (offset == kMissing) return false;
   char buf[io::kSampleRecordBytes];
-  if (journal_->ReadAt(offsets_[seq - 1], buf, sizeof(buf)) != sizeof(buf)) return false;
+  if (journal_->ReadAt(offset, buf, sizeof(buf)) != sizeof(buf)) return false;
   io::SampleRecord r;
   if (!io::DecodeSample(buf, sizeof(buf), &r) || r.seq != seq) return false;
   *out = ToSample(r);
@@ -250,6 +300,26 @@ void IngestCore::OnBackfillRequest(const msg::BackfillRequest& r, int64_t now_ns
   }
   std::sort(answer_.ranges.begin(), answer_.ranges.end(),
             [](const msg::SeqRange& a, const msg::SeqRange& b) { return a.first() < b.first(); });
+  // What the journal still holds first; seqs below the oldest retained one (tombstones only)
+  // after it, so that they do not hold up real data on the link.
+  if (!answer_.ranges.empty() && answer_.ranges[0].first() < base_seq_) {
+    std::vector<msg::SeqRange> held, older;
+    for (const auto& range : answer_.ranges) {
+      if (range.last() < base_seq_) {
+        older.push_back(range);
+      } else if (range.first() >= base_seq_) {
+        held.push_back(range);
+      } else {
+        msg::SeqRange a = range, b = range;
+        a.last(base_seq_ - 1);
+        b.first(base_seq_);
+        older.push_back(a);
+        held.push_back(b);
+      }
+    }
+    held.insert(held.end(), older.begin(), older.end());
+    answer_.ranges = std::move(held);
+  }
   answer_.next = answer_.ranges.empty() ? 0 : answer_.ranges[0].first();
 }
 
@@ -283,7 +353,9 @@ bool IngestCore::NextBackfillChunk(int64_t now_ns, int64_t stamp_ns, msg::Measur
       s = msg::RssiSample{};
       s.seq(seq);
       s.flags(kFlagLost);
-      backfill_lost_.fetch_add(1, std::memory_order_relaxed);
+      // Deleted by retention, or unreadable (corrupt) in a retained segment.
+      (seq < expired_below_ ? backfill_expired_ : backfill_lost_)
+          .fetch_add(1, std::memory_order_relaxed);
     }
     out->samples().push_back(s);
     if (seq >= answer_.ranges[answer_.range].last()) {

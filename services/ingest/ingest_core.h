@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <string>
 #include <vector>
@@ -25,8 +26,9 @@ namespace meshsense::ingest {
 inline constexpr uint8_t kFlagPoseValid = 0x01;
 inline constexpr uint8_t kFlag433 = 0x02;
 inline constexpr uint8_t kFlagWifi = 0x04;
-/// Tombstone: the source cannot supply this seq (its journal record is unreadable); only `seq`
-/// is meaningful. Fusion marks the seq as accounted for and stops asking.
+/// Tombstone: the source cannot supply this seq (its journal record is unreadable, or its segment
+/// was deleted by retention); only `seq` is meaningful. Fusion marks the seq as accounted for and
+/// stops asking.
 inline constexpr uint8_t kFlagLost = 0x80;
 
 struct IngestOptions {
@@ -35,7 +37,8 @@ struct IngestOptions {
   receiver::ParserOptions parser;
   size_t max_line_bytes = 80;
   double pose_window_s = 0.5;  ///< a measurement farther than this from any VehicleState: no pose
-  io::JournalOptions journal;  ///< path, sync interval (kind is set by the core)
+  /// Path, sync interval, segment size and retention (kind and record size are set by the core).
+  io::JournalOptions journal;
   double backfill_rate_hz = 1000;  ///< backfill samples per second (token bucket)
   double backfill_burst_s = 0.05;  ///< bucket depth [s of the rate], at least one chunk
   validate::Limits limits;         ///< every VehicleState and BackfillRequest is checked first
@@ -44,7 +47,7 @@ struct IngestOptions {
 class IngestCore {
  public:
   /// Opens and recovers the journal (throws std::runtime_error on failure); the next seq follows
-  /// the highest one in the journal.
+  /// the highest one in the journal's retained segments.
   IngestCore(const IngestOptions& options, Health& health);
   ~IngestCore();
 
@@ -66,6 +69,9 @@ class IngestCore {
   bool backfill_active() const { return answer_.active; }
 
   uint64_t last_seq() const { return last_seq_; }
+  /// Oldest seq backfill can still be answered from: the seqs below it are in segments deleted by
+  /// retention (answered with tombstones, counted in `backfill_expired`), or were never journalled.
+  uint64_t first_seq() const { return base_seq_; }
   const io::Journal& journal() const { return *journal_; }
   /// Flushes and syncs the journal (shutdown).
   void Sync();
@@ -74,6 +80,9 @@ class IngestCore {
 
  private:
   void OnLine(std::string_view line, int64_t arrival_ns, std::vector<msg::RssiMeasurement>* out);
+  // Drops the index entries of segments the journal deleted; updates the journal gauges.
+  void AfterFlush();
+  void UpdateJournalGauges();
   void Reject(receiver::LineError e, std::string_view line);
 
   IngestOptions options_;
@@ -82,8 +91,14 @@ class IngestCore {
   receiver::LineFramer framer_;
   PoseBuffer poses_;
   std::unique_ptr<io::Journal> journal_;
-  std::vector<uint64_t> offsets_;  // journal offset of seq (index seq - 1); kMissing if none
-  uint64_t last_seq_ = 0;
+  // Journal offset of each seq from base_seq_ to last_seq_ (index seq - base_seq_); kMissing if
+  // none. Only seqs in retained segments: bounded by retention, not by the aircraft's life.
+  std::deque<uint64_t> offsets_;
+  uint64_t base_seq_ = 1;
+  uint64_t last_seq_ = 0;        // = base_seq_ + offsets_.size() - 1
+  uint64_t expired_below_ = 1;   // seqs below this were in deleted segments
+  uint64_t first_retained_ = 0;  // the journal's first_retained_offset() when last looked
+  uint64_t changes_seen_ = 0;    // and its rotations() + deleted_segments()
   int64_t window_ns_;
 
   struct Answer {
@@ -109,6 +124,11 @@ class IngestCore {
   std::atomic<uint64_t>& backfill_samples_;
   std::atomic<uint64_t>& backfill_chunks_;
   std::atomic<uint64_t>& backfill_lost_;
+  std::atomic<uint64_t>& backfill_expired_;
+  std::atomic<uint64_t>& journal_segments_;
+  std::atomic<uint64_t>& journal_rotations_;
+  std::atomic<uint64_t>& journal_deleted_;
+  std::atomic<uint64_t>& first_seq_;
 };
 
 }  // namespace meshsense::ingest

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -217,6 +218,363 @@ TEST(Journal, ReadAtQueuedAndWrittenRecords) {
   }
   char buf[kSampleRecordBytes];
   EXPECT_EQ(j.ReadAt(offsets[3] + 1, buf, sizeof(buf)), 0u);
+}
+
+// Segments and retention (docs/datapath.md, "Journal format").
+
+constexpr uint64_t kRec = Journal::RecordBytes(kSampleRecordBytes);
+// Room for exactly ten sample records per segment.
+constexpr uint64_t kTenPerSegment = Journal::kFileHeader + 10 * kRec;
+
+JournalOptions SegOpts(const std::string& path, int retain = 0) {
+  JournalOptions o = Opts(path);
+  o.max_record_bytes = kSampleRecordBytes;
+  o.segment_bytes = kTenPerSegment;
+  o.retain_segments = retain;
+  o.sync_interval_s = 3600;  // only the syncs that Flush, rotation and close do
+  return o;
+}
+
+uint64_t AppendSeq(Journal& j, uint64_t seq) {
+  SampleRecord r;
+  r.seq = seq;
+  r.x_m = static_cast<double>(seq);
+  char buf[kSampleRecordBytes];
+  EncodeSample(r, buf);
+  return j.Append(buf, sizeof(buf));
+}
+
+// Seq of the record at `offset`, 0 when it cannot be read.
+uint64_t SeqAt(const Journal& j, uint64_t offset) {
+  char buf[kSampleRecordBytes];
+  if (j.ReadAt(offset, buf, sizeof(buf)) != kSampleRecordBytes) return 0;
+  SampleRecord r;
+  return DecodeSample(buf, sizeof(buf), &r) ? r.seq : 0;
+}
+
+struct Replay {
+  std::vector<uint64_t> seqs, offsets;
+  JournalRecovery rec;
+};
+
+Replay ReplayWith(const JournalOptions& o) {
+  Replay out;
+  Journal j(o, [&](uint64_t offset, const char* p, size_t n) {
+    SampleRecord r;
+    ASSERT_TRUE(DecodeSample(p, n, &r));
+    out.seqs.push_back(r.seq);
+    out.offsets.push_back(offset);
+  });
+  out.rec = j.recovery();
+  return out;
+}
+
+std::vector<uint64_t> Range(uint64_t first, uint64_t last) {
+  std::vector<uint64_t> v;
+  for (uint64_t s = first; s <= last; ++s) v.push_back(s);
+  return v;
+}
+
+TEST(JournalSegments, RotatesAtTheSegmentSizeAndReadsAcrossTheSplitBeforeAndAfterFlush) {
+  const std::string path = TempPath("rot");
+  Journal j(SegOpts(path), nullptr);
+  EXPECT_EQ(j.segments(), 1u);
+  std::vector<uint64_t> offsets;
+  // 25 records in one batch: two rotations decided while everything is still queued.
+  for (uint64_t s = 1; s <= 25; ++s) offsets.push_back(AppendSeq(j, s));
+  for (uint64_t s = 1; s <= 25; ++s) EXPECT_EQ(SeqAt(j, offsets[s - 1]), s) << "queued " << s;
+  EXPECT_EQ(j.rotations(), 0u);  // Append does no I/O
+  ASSERT_TRUE(j.Flush());
+  EXPECT_EQ(j.rotations(), 2u);
+  EXPECT_EQ(j.segments(), 3u);
+  EXPECT_EQ(j.current_segment(), 2u);
+  for (uint64_t s = 1; s <= 25; ++s) EXPECT_EQ(SeqAt(j, offsets[s - 1]), s) << "written " << s;
+  // Ten records per segment; each new segment starts right after its header.
+  EXPECT_EQ(offsets[9], Journal::Logical(0, Journal::kFileHeader + 9 * kRec));
+  EXPECT_EQ(offsets[10], Journal::Logical(1, Journal::kFileHeader));
+  EXPECT_EQ(offsets[20], Journal::Logical(2, Journal::kFileHeader));
+  EXPECT_EQ(std::filesystem::file_size(path), kTenPerSegment);
+  EXPECT_EQ(Journal::SegmentPath(path, 1), path + ".000001");
+  EXPECT_EQ(std::filesystem::file_size(path + ".000001"), kTenPerSegment);
+  EXPECT_EQ(std::filesystem::file_size(path + ".000002"), Journal::kFileHeader + 5 * kRec);
+  // The old segments were synced whole at the rotations; the new one up to its header at least.
+  EXPECT_GE(j.synced_bytes(), Journal::Logical(2, Journal::kFileHeader));
+  // One record at a time with a flush each: rotation at the same boundary.
+  for (uint64_t s = 26; s <= 31; ++s) {
+    offsets.push_back(AppendSeq(j, s));
+    ASSERT_TRUE(j.Flush());
+  }
+  EXPECT_EQ(offsets[30], Journal::Logical(3, Journal::kFileHeader));
+  EXPECT_EQ(j.rotations(), 3u);
+  EXPECT_EQ(SeqAt(j, offsets[30]), 31u);
+  EXPECT_EQ(SeqAt(j, offsets[3]), 4u);
+  EXPECT_EQ(SeqAt(j, offsets[3] + 1), 0u);
+  EXPECT_EQ(SeqAt(j, Journal::Logical(7, Journal::kFileHeader)), 0u);  // no such segment
+}
+
+TEST(JournalSegments, OffsetsStayValidAcrossReopen) {
+  const std::string path = TempPath("reopen");
+  std::vector<uint64_t> offsets;
+  {
+    Journal j(SegOpts(path), nullptr);
+    for (uint64_t s = 1; s <= 25; ++s) {
+      offsets.push_back(AppendSeq(j, s));
+      if (s % 4 == 0) {
+        ASSERT_TRUE(j.Flush());
+      }
+    }
+  }
+  const Replay r = ReplayWith(SegOpts(path));
+  EXPECT_EQ(r.seqs, Range(1, 25));
+  EXPECT_EQ(r.offsets, offsets);  // the recovery callback hands out the same logical offsets
+  EXPECT_EQ(r.rec.segments, 3u);
+  EXPECT_EQ(r.rec.records, 25u);
+  EXPECT_FALSE(r.rec.created);
+  Journal j(SegOpts(path), nullptr);
+  for (uint64_t s = 1; s <= 25; ++s) EXPECT_EQ(SeqAt(j, offsets[s - 1]), s);
+  // Appends continue in the newest segment.
+  EXPECT_EQ(AppendSeq(j, 26), Journal::Logical(2, Journal::kFileHeader + 5 * kRec));
+}
+
+TEST(JournalSegments, RetentionDeletesTheOldestAndTheirOffsetsReadAsNothing) {
+  const std::string path = TempPath("retain");
+  std::vector<uint64_t> offsets;
+  {
+    Journal j(SegOpts(path, 3), nullptr);
+    for (uint64_t s = 1; s <= 55; ++s) {
+      offsets.push_back(AppendSeq(j, s));
+      if (s % 3 == 0) {
+        ASSERT_TRUE(j.Flush());
+      }
+    }
+    ASSERT_TRUE(j.Flush());
+    EXPECT_EQ(j.rotations(), 5u);
+    EXPECT_EQ(j.segments(), 3u);  // 3, 4, 5
+    EXPECT_EQ(j.deleted_segments(), 3u);
+    EXPECT_EQ(j.first_retained_offset(), Journal::Logical(3, Journal::kFileHeader));
+    for (uint64_t s = 1; s <= 30; ++s) EXPECT_EQ(SeqAt(j, offsets[s - 1]), 0u) << s;
+    for (uint64_t s = 31; s <= 55; ++s) EXPECT_EQ(SeqAt(j, offsets[s - 1]), s) << s;
+    // Segment 0 stays as the lock, cut to its header; the others are gone.
+    EXPECT_EQ(std::filesystem::file_size(path), Journal::kFileHeader);
+    EXPECT_FALSE(std::filesystem::exists(path + ".000001"));
+    EXPECT_FALSE(std::filesystem::exists(path + ".000002"));
+    EXPECT_TRUE(std::filesystem::exists(path + ".000003"));
+    // Still one writer per journal.
+    EXPECT_THROW(Journal(SegOpts(path, 3), nullptr), std::runtime_error);
+  }
+  // A restart replays only what is retained.
+  Replay r = ReplayWith(SegOpts(path, 3));
+  EXPECT_EQ(r.seqs, Range(31, 55));
+  EXPECT_EQ(r.rec.segments, 3u);
+  EXPECT_EQ(r.rec.torn_bytes, 0u);
+  EXPECT_EQ(r.rec.corrupt_bytes, 0u);
+  {
+    Journal j(SegOpts(path, 3), nullptr);
+    EXPECT_EQ(SeqAt(j, offsets[0]), 0u);
+    EXPECT_EQ(SeqAt(j, offsets[30]), 31u);
+    EXPECT_EQ(j.deleted_segments(), 0u);
+  }
+  // Fewer segments configured than there are: the oldest go at open.
+  {
+    Journal j(SegOpts(path, 2), nullptr);
+    EXPECT_EQ(j.deleted_segments(), 1u);
+    EXPECT_EQ(j.segments(), 2u);
+  }
+  r = ReplayWith(SegOpts(path, 2));
+  EXPECT_EQ(r.seqs, Range(41, 55));
+  // Keep-all (0) never deletes.
+  const std::string all = TempPath("keepall");
+  {
+    Journal j(SegOpts(all, 0), nullptr);
+    for (uint64_t s = 1; s <= 55; ++s) AppendSeq(j, s);
+    ASSERT_TRUE(j.Flush());
+    EXPECT_EQ(j.segments(), 6u);
+    EXPECT_EQ(j.deleted_segments(), 0u);
+  }
+  EXPECT_EQ(ReplayWith(SegOpts(all, 0)).seqs, Range(1, 55));
+  // Remove() leaves nothing of either.
+  Journal::Remove(path);
+  Journal::Remove(all);
+  EXPECT_FALSE(std::filesystem::exists(path));
+  EXPECT_FALSE(std::filesystem::exists(path + ".000005"));
+  EXPECT_FALSE(std::filesystem::exists(all + ".000003"));
+  EXPECT_TRUE(ReplayWith(SegOpts(path, 3)).rec.created);
+}
+
+TEST(JournalSegments, TornTailInTheNewestSegmentIsCutOnlyThere) {
+  const std::string path = TempPath("segtorn");
+  {
+    Journal j(SegOpts(path, 3), nullptr);
+    for (uint64_t s = 1; s <= 35; ++s) AppendSeq(j, s);
+    ASSERT_TRUE(j.Flush());
+  }
+  const std::string newest = path + ".000003";
+  const auto size = std::filesystem::file_size(newest);
+  std::filesystem::resize_file(newest, size - kRec / 2);
+  Replay r = ReplayWith(SegOpts(path, 3));
+  EXPECT_EQ(r.seqs, Range(11, 34));
+  EXPECT_EQ(r.rec.torn_bytes, kRec / 2);
+  EXPECT_EQ(r.rec.corrupt_bytes, 0u);
+  EXPECT_EQ(std::filesystem::file_size(newest), size - kRec);
+  {
+    Journal j(SegOpts(path, 3), nullptr);
+    EXPECT_EQ(AppendSeq(j, 35), Journal::Logical(3, Journal::kFileHeader + 4 * kRec));
+  }
+  EXPECT_EQ(ReplayWith(SegOpts(path, 3)).seqs, Range(11, 35));
+
+  // Garbage after the last record of an older segment is a corrupt region there, not a torn
+  // tail: counted, left in place, and the newer segments still replay.
+  const std::string older = path + ".000002";
+  const auto older_size = std::filesystem::file_size(older);
+  {
+    std::ofstream f(older, std::ios::app | std::ios::binary);
+    f << std::string(20, 'x');
+  }
+  r = ReplayWith(SegOpts(path, 3));
+  EXPECT_EQ(r.seqs, Range(11, 35));
+  EXPECT_EQ(r.rec.torn_bytes, 0u);
+  EXPECT_EQ(r.rec.corrupt_bytes, 20u);
+  EXPECT_EQ(r.rec.corrupt_regions, 1u);
+  EXPECT_EQ(std::filesystem::file_size(older), older_size + 20);
+
+  // A crash right after a rotation created the newest segment, before its header was written.
+  { std::ofstream(path + ".000004", std::ios::binary) << "MSJ"; }
+  r = ReplayWith(SegOpts(path, 0));
+  EXPECT_EQ(r.seqs, Range(11, 35));
+  EXPECT_EQ(r.rec.torn_bytes, 3u);
+  EXPECT_EQ(std::filesystem::file_size(path + ".000004"), Journal::kFileHeader);
+}
+
+TEST(JournalSegments, ALegacySingleFileJournalReplaysAsSegmentZeroAndRotatesOnward) {
+  // Written byte by byte in the one-file format the journal had before segments.
+  const std::string path = TempPath("legacy");
+  std::string file(8, '\0');
+  std::memcpy(file.data(), "MSJOURN1", 8);
+  const uint32_t kind = kIngestJournal;
+  file.append(reinterpret_cast<const char*>(&kind), 4);
+  const uint32_t hcrc = Crc32c(file.data(), 12);
+  file.append(reinterpret_cast<const char*>(&hcrc), 4);
+  std::vector<uint64_t> file_offsets;
+  for (uint64_t s = 1; s <= 30; ++s) {
+    SampleRecord r;
+    r.seq = s;
+    char payload[kSampleRecordBytes];
+    EncodeSample(r, payload);
+    char head[8];
+    const uint16_t magic = 0x5AA5, len = kSampleRecordBytes;
+    std::memcpy(head, &magic, 2);
+    std::memcpy(head + 2, &len, 2);
+    const uint32_t crc = Crc32c(payload, len, Crc32c(head, 4));
+    std::memcpy(head + 4, &crc, 4);
+    file_offsets.push_back(file.size());
+    file.append(head, 8);
+    file.append(payload, len);
+  }
+  { std::ofstream(path, std::ios::binary) << file; }
+  // Its file offsets are its logical offsets (segment 0). It is bigger than a segment now: the
+  // first append rotates.
+  const Replay r = ReplayWith(SegOpts(path, 3));
+  EXPECT_EQ(r.seqs, Range(1, 30));
+  EXPECT_EQ(r.offsets, file_offsets);
+  EXPECT_EQ(r.rec.segments, 1u);
+  {
+    Journal j(SegOpts(path, 3), nullptr);
+    EXPECT_EQ(SeqAt(j, file_offsets[29]), 30u);
+    EXPECT_EQ(AppendSeq(j, 31), Journal::Logical(1, Journal::kFileHeader));
+    ASSERT_TRUE(j.Flush());
+    EXPECT_EQ(j.segments(), 2u);
+    EXPECT_EQ(SeqAt(j, file_offsets[0]), 1u);
+  }
+  EXPECT_EQ(ReplayWith(SegOpts(path, 3)).seqs, Range(1, 31));
+}
+
+TEST(JournalSegments, APowerCutAfterARotationLeavesEverySyncedRecord) {
+  // A background sync that never comes: only rotations (and Flush with a 0 interval) sync.
+  const std::string path = TempPath("segpower");
+  uint64_t synced = 0;
+  {
+    Journal j(SegOpts(path, 3), nullptr);
+    for (uint64_t s = 1; s <= 23; ++s) AppendSeq(j, s);
+    ASSERT_TRUE(j.Flush());
+    synced = j.synced_bytes();
+    // The two rotations synced segments 0 and 1 whole, and segment 2's header.
+    EXPECT_EQ(synced, Journal::Logical(2, Journal::kFileHeader));
+    EXPECT_EQ(j.syncs(), 2u);
+  }
+  // The power goes: the newest segment keeps only its synced bytes.
+  std::filesystem::resize_file(path + ".000002", Journal::InSegment(synced));
+  EXPECT_EQ(ReplayWith(SegOpts(path, 3)).seqs, Range(1, 20));
+
+  // With a sync in every Flush the cut loses nothing that Flush returned.
+  const std::string path0 = TempPath("segpower0");
+  {
+    JournalOptions o = SegOpts(path0, 3);
+    o.sync_interval_s = 0;
+    Journal j(o, nullptr);
+    for (uint64_t s = 1; s <= 23; ++s) AppendSeq(j, s);
+    ASSERT_TRUE(j.Flush());
+    synced = j.synced_bytes();
+    EXPECT_EQ(synced, j.end());
+  }
+  std::filesystem::resize_file(path0 + ".000002", Journal::InSegment(synced));
+  EXPECT_EQ(ReplayWith(SegOpts(path0, 3)).seqs, Range(1, 23));
+}
+
+TEST(JournalSegments, AJournalOfAnotherKindIsRefusedBeforeRetentionDeletesAnything) {
+  const std::string path = TempPath("segkind");
+  {
+    JournalOptions o = SegOpts(path, 0);
+    o.kind = kFusionJournal;
+    Journal j(o, nullptr);
+    for (uint64_t s = 1; s <= 35; ++s) AppendSeq(j, s);
+  }
+  const auto size0 = std::filesystem::file_size(path);
+  EXPECT_THROW(Journal(SegOpts(path, 2), nullptr), std::runtime_error);
+  EXPECT_EQ(std::filesystem::file_size(path), size0);
+  for (uint32_t i = 1; i <= 3; ++i)
+    EXPECT_TRUE(std::filesystem::exists(Journal::SegmentPath(path, i)));
+  // Names that only look like segments are not read.
+  { std::ofstream(path + ".0000001") << "not a segment"; }
+  { std::ofstream(path + ".000002.bak") << "not a segment"; }
+  JournalOptions o = SegOpts(path, 0);
+  o.kind = kFusionJournal;
+  EXPECT_EQ(ReplayWith(o).seqs, Range(1, 35));
+}
+
+TEST(JournalSegments, DeletingTheFileAtThePathDeletesTheJournalAndOrphansItsSegments) {
+  // What "delete the journal for a fresh start" did before segments (docs/operations.md).
+  const std::string path = TempPath("orphan");
+  {
+    Journal j(SegOpts(path, 0), nullptr);
+    for (uint64_t s = 1; s <= 25; ++s) AppendSeq(j, s);
+  }
+  std::filesystem::remove(path);
+  Replay r = ReplayWith(SegOpts(path, 0));
+  EXPECT_TRUE(r.seqs.empty());
+  EXPECT_TRUE(r.rec.created);
+  EXPECT_EQ(r.rec.orphaned_segments, 2u);
+  EXPECT_TRUE(std::filesystem::exists(path + ".000001.orphaned"));
+  EXPECT_TRUE(std::filesystem::exists(path + ".000002.orphaned"));
+  {
+    Journal j(SegOpts(path, 0), nullptr);
+    for (uint64_t s = 101; s <= 115; ++s) AppendSeq(j, s);
+  }
+  r = ReplayWith(SegOpts(path, 0));
+  EXPECT_EQ(r.seqs, Range(101, 115));
+  EXPECT_EQ(r.rec.orphaned_segments, 0u);
+}
+
+TEST(JournalSegments, RefusesBadSegmentOptions) {
+  JournalOptions o = SegOpts(TempPath("opts"), 1);
+  EXPECT_THROW(Journal(o, nullptr), std::runtime_error);  // retain 1: nothing complete kept
+  o.retain_segments = 2;
+  o.segment_bytes = Journal::kFileHeader + kRec - 1;  // not even one record
+  EXPECT_THROW(Journal(o, nullptr), std::runtime_error);
+  o.segment_bytes = Journal::kFileHeader + kRec;
+  Journal j(o, nullptr);
+  // One record per segment.
+  AppendSeq(j, 1);
+  EXPECT_EQ(AppendSeq(j, 2), Journal::Logical(1, Journal::kFileHeader));
 }
 
 TEST(Journal, BackgroundSyncHappens) {

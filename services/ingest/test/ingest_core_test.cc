@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <set>
 #include <string>
 
@@ -206,6 +207,120 @@ TEST(IngestCore, IncludeNewerAnswersEverythingAfterTheHighestSeen) {
     }
   ASSERT_TRUE(last);
   EXPECT_EQ(seqs, (std::vector<uint64_t>{2, 3, 26, 27, 28, 29, 30}));
+}
+
+// Collects a whole backfill answer (at the configured rate, simulated time).
+std::vector<msg::RssiSample> Answer(IngestCore& c) {
+  std::vector<msg::RssiSample> got;
+  msg::MeasurementBatch b;
+  bool last = false;
+  for (int64_t t = kS; !last && t < 100 * kS; t += kS / 100)
+    while (c.NextBackfillChunk(t, 0, &b)) {
+      for (const auto& s : b.samples()) got.push_back(s);
+      last = b.last();
+    }
+  EXPECT_TRUE(last);
+  return got;
+}
+
+// The journal rotates every ten records and keeps three segments (docs/datapath.md, "Journal
+// format"): the index holds only the retained seqs, a restart continues after the highest one
+// although the oldest segments are gone, and backfill serves the retained seqs and tombstones
+// (counted as expired) for the deleted ones.
+TEST(IngestCore, RotatedJournalBoundsTheIndexContinuesSeqsAndBackfillsOnlyWhatIsRetained) {
+  const std::string path = TempJournal();
+  IngestOptions o = Options(path);
+  o.journal.segment_bytes = io::Journal::kFileHeader + 10 * io::Journal::RecordBytes(64);
+  o.journal.retain_segments = 3;
+  std::vector<msg::RssiMeasurement> out;
+  {
+    Health h;
+    IngestCore c(o, h);
+    for (int batch = 0; batch < 11; ++batch) {
+      std::string lines;
+      for (int i = 0; i < 5; ++i) lines += "3," + std::to_string(100 + batch) + "\n";
+      Feed(c, lines, kT0 + batch * kS, &out);
+    }
+    EXPECT_EQ(c.last_seq(), 55u);
+    // Segments 3, 4 and 5 are left: seqs 31..55.
+    EXPECT_EQ(c.first_seq(), 31u);
+    EXPECT_EQ(h.Value("first_seq"), 31u);
+    EXPECT_EQ(h.Value("journal_segments"), 3u);
+    EXPECT_EQ(h.Value("journal_rotations"), 5u);
+    EXPECT_EQ(h.Value("journal_deleted_segments"), 3u);
+    msg::RssiSample s;
+    EXPECT_FALSE(c.ReadSample(30, &s));
+    ASSERT_TRUE(c.ReadSample(31, &s));
+    EXPECT_EQ(s.seq(), 31u);
+  }
+  Health h;
+  IngestCore c(o, h);
+  EXPECT_EQ(c.last_seq(), 55u);
+  EXPECT_EQ(c.first_seq(), 31u);
+  EXPECT_EQ(h.Value("journal_records"), 25u);
+  Feed(c, "3,99\n", kT0 + 20 * kS, &out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].sample().seq(), 56u);
+
+  c.OnBackfillRequest(Request(1, {{1, 56}}));
+  const auto got = Answer(c);
+  ASSERT_EQ(got.size(), 56u);
+  // Retained data first (seq order), then the expired seqs as tombstones.
+  for (uint64_t i = 0; i < 26; ++i) {
+    EXPECT_EQ(got[i].seq(), 31 + i);
+    EXPECT_EQ(got[i].flags() & kFlagLost, 0) << got[i].seq();
+    EXPECT_EQ(got[i].emitter_id(), 3u);
+  }
+  for (uint64_t i = 26; i < 56; ++i) {
+    EXPECT_EQ(got[i].seq(), i - 25);
+    EXPECT_EQ(got[i].flags(), kFlagLost) << got[i].seq();
+  }
+  EXPECT_EQ(h.Value("backfill_expired"), 30u);
+  EXPECT_EQ(h.Value("backfill_lost"), 0u);
+
+  // More measurements rotate again: the index drops the next segment's seqs as it goes.
+  std::string lines;
+  for (int i = 0; i < 10; ++i) lines += "3,50\n";
+  Feed(c, lines, kT0 + 21 * kS, &out);
+  EXPECT_EQ(c.last_seq(), 66u);
+  EXPECT_EQ(c.first_seq(), 41u);
+  EXPECT_EQ(h.Value("journal_deleted_segments"), 1u);
+  c.OnBackfillRequest(Request(2, {{39, 42}}));
+  const auto again = Answer(c);
+  ASSERT_EQ(again.size(), 4u);
+  EXPECT_EQ(again[0].seq(), 41u);
+  EXPECT_EQ(again[1].seq(), 42u);
+  EXPECT_EQ(again[2].seq(), 39u);
+  EXPECT_EQ(again[2].flags(), kFlagLost);
+  EXPECT_EQ(h.Value("backfill_expired"), 32u);
+}
+
+// Without deletions a seq missing from the journal is lost, not expired, as before segments.
+TEST(IngestCore, UnreadableSeqInAJournalThatNeverDeletedIsLostNotExpired) {
+  const std::string path = TempJournal();
+  {
+    Health h;
+    IngestCore c(Options(path), h);
+    std::vector<msg::RssiMeasurement> out;
+    Feed(c, "1,1\n1,2\n1,3\n", kT0, &out);
+  }
+  // Corrupt the first record's payload: recovery skips it, seq 1 is not in the journal.
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(io::Journal::kFileHeader + io::Journal::kRecordHeader + 20);
+    f.put('\x55');
+  }
+  Health h;
+  IngestCore c(Options(path), h);
+  EXPECT_EQ(c.last_seq(), 3u);
+  c.OnBackfillRequest(Request(1, {{1, 3}}));
+  const auto got = Answer(c);
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_EQ(got[0].seq(), 2u);
+  EXPECT_EQ(got[2].seq(), 1u);
+  EXPECT_EQ(got[2].flags(), kFlagLost);
+  EXPECT_EQ(h.Value("backfill_lost"), 1u);
+  EXPECT_EQ(h.Value("backfill_expired"), 0u);
 }
 
 // A power cut keeps only what was fdatasync'ed: the journal is cut to its synced bytes before the
