@@ -1,6 +1,7 @@
 meshsense_executable(meshsense-mission
   SOURCES mission_main.cc mission.cc supervisor.cc observer.cc report.cc
-  DEPS meshsense::dds meshsense::service meshsense::netns meshsense::mesh meshsense::sim_core
+  DEPS meshsense::dds meshsense::io meshsense::service meshsense::netns meshsense::mesh
+       meshsense::sim_core
        meshsense::console_core
        CLI11::CLI11 nlohmann_json::nlohmann_json yaml-cpp)
 target_compile_definitions(meshsense-mission PRIVATE MESHSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

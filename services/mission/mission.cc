@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/dds/participant.h"
+#include "common/io/journal.h"
 #include "common/mesh/routing.h"
 #include "common/netns/command.h"
 #include "common/netns/forward.h"
@@ -164,9 +165,11 @@ void Mission::Prepare() {
   logs_ = out_ + "/logs";
   cfg_dir_ = out_ + "/config";
   for (const auto& d : {out_, run_, logs_, cfg_dir_}) fs::create_directories(d);
-  for (const auto& stale : {run_ + "/fusion.journal", run_ + "/go"}) fs::remove(stale);
+  // A fresh run: every segment of every journal (docs/datapath.md, "Journal format").
+  fs::remove(run_ + "/go");
+  io::Journal::Remove(run_ + "/fusion.journal");
   for (const auto& a : scenario_.aircraft)
-    fs::remove(run_ + "/ingest-" + std::to_string(a.id) + ".journal");
+    io::Journal::Remove(run_ + "/ingest-" + std::to_string(a.id) + ".journal");
   domain_ = static_cast<uint32_t>(getpid() % 200) + 10;
   sup_ = std::make_unique<Supervisor>(logs_);
 
