@@ -79,10 +79,12 @@ IngestCore::IngestCore(const IngestOptions& options, Health& health)
       parser_(options.parser),
       framer_(options.max_line_bytes),
       window_ns_(static_cast<int64_t>(options.pose_window_s * 1e9)),
+      extrapolate_ns_(static_cast<int64_t>(options.pose_extrapolate_s * 1e9)),
       lines_(health.Counter("rx_lines")),
       vehicle_states_(health.Counter("vehicle_states")),
       measurements_(health.Counter("measurements")),
       no_pose_(health.Counter("no_pose")),
+      vehicle_state_repeated_(health.Counter("vehicle_state_repeated")),
       journal_errors_(health.Counter("journal_errors")),
       backfill_samples_(health.Counter("backfill_samples")),
       backfill_chunks_(health.Counter("backfill_chunks")),
@@ -188,9 +190,16 @@ void IngestCore::OnVehicleState(const msg::VehicleState& s, int64_t now_ns) {
   p.pose = {s.x_m(), s.y_m(), s.z_m(), s.psi_rad()};
   p.speed_mps = s.speed_mps();
   p.turn_rate_rps = s.turn_rate_rps();
-  if (!poses_.Add(p)) {
-    health_.Reject("bad_vehicle_state", "VehicleState with a non-finite value");
-    return;
+  switch (poses_.Add(p)) {
+    case PoseBuffer::AddResult::kAdded:
+      break;
+    case PoseBuffer::AddResult::kNotFinite:
+      health_.Reject("bad_vehicle_state", "VehicleState with a non-finite value");
+      return;
+    case PoseBuffer::AddResult::kRepeated:
+      // The same state again (a repeated autopilot report): nothing new, not an error.
+      vehicle_state_repeated_.fetch_add(1, std::memory_order_relaxed);
+      return;
   }
   vehicle_states_.fetch_add(1, std::memory_order_relaxed);
 }
@@ -234,14 +243,22 @@ void IngestCore::OnLine(std::string_view line, int64_t arrival_ns,
   rec.rssi_dbm = r.rssi_dbm;
   rec.flags = r.kind == receiver::LineKind::k433 ? kFlag433 : kFlagWifi;
   Pose pose;
-  if (poses_.Lookup(arrival_ns, window_ns_, &pose)) {
+  if (poses_.Lookup(arrival_ns, window_ns_, &pose, extrapolate_ns_)) {
     rec.x_m = pose.x_m;
     rec.y_m = pose.y_m;
     rec.z_m = pose.z_m;
     rec.psi_rad = static_cast<float>(pose.psi_rad);
     rec.flags |= kFlagPoseValid;
   } else {
-    no_pose_.fetch_add(1, std::memory_order_relaxed);
+    // Counted under no_pose (and logged, rate-limited): journalled and published without a pose,
+    // so fusion holds it as rejected (no_pose) and the accounting shows it.
+    const int64_t newest = poses_.newest_ns();
+    health_.Reject(
+        "no_pose",
+        "measurement seq " + std::to_string(rec.seq) + " without a pose: " +
+            (newest == 0 ? std::string("no VehicleState yet")
+                         : "newest VehicleState " +
+                               std::to_string((arrival_ns - newest) / 1000000) + " ms before it"));
   }
   char buf[io::kSampleRecordBytes];
   io::EncodeSample(rec, buf);
@@ -300,6 +317,11 @@ void IngestCore::OnBackfillRequest(const msg::BackfillRequest& r, int64_t now_ns
   }
   std::sort(answer_.ranges.begin(), answer_.ranges.end(),
             [](const msg::SeqRange& a, const msg::SeqRange& b) { return a.first() < b.first(); });
+  uint64_t asked = 0;
+  for (const auto& range : answer_.ranges) asked += range.last() - range.first() + 1;
+  spdlog::debug("ingest: backfill request {} from node {}: {} ranges, {} seqs{}", r.request_id(),
+                r.node_id(), answer_.ranges.size(), asked,
+                r.include_newer() ? " (and everything newer)" : "");
   // What the journal still holds first; seqs below the oldest retained one (tombstones only)
   // after it, so that they do not hold up real data on the link.
   if (!answer_.ranges.empty() && answer_.ranges[0].first() < base_seq_) {

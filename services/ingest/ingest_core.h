@@ -37,6 +37,10 @@ struct IngestOptions {
   receiver::ParserOptions parser;
   size_t max_line_bytes = 80;
   double pose_window_s = 0.5;  ///< a measurement farther than this from any VehicleState: no pose
+  /// Newer than every VehicleState: dead reckoning from the newest up to this old (states arrive
+  /// late or stall for a moment on a busy companion computer; 2 s at 18 m/s with the turn rate
+  /// held is metres, far below what a pose-less, unusable measurement costs).
+  double pose_extrapolate_s = 2.0;
   /// Path, sync interval, segment size and retention (kind and record size are set by the core).
   io::JournalOptions journal;
   double backfill_rate_hz = 1000;  ///< backfill samples per second (token bucket)
@@ -100,6 +104,7 @@ class IngestCore {
   uint64_t first_retained_ = 0;  // the journal's first_retained_offset() when last looked
   uint64_t changes_seen_ = 0;    // and its rotations() + deleted_segments()
   int64_t window_ns_;
+  int64_t extrapolate_ns_;
 
   struct Answer {
     bool active = false;
@@ -119,7 +124,8 @@ class IngestCore {
   std::atomic<uint64_t>& lines_;
   std::atomic<uint64_t>& vehicle_states_;
   std::atomic<uint64_t>& measurements_;
-  std::atomic<uint64_t>& no_pose_;
+  std::atomic<uint64_t>& no_pose_;  // created at 0; counted by Health::Reject("no_pose")
+  std::atomic<uint64_t>& vehicle_state_repeated_;
   std::atomic<uint64_t>& journal_errors_;
   std::atomic<uint64_t>& backfill_samples_;
   std::atomic<uint64_t>& backfill_chunks_;

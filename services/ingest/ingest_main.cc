@@ -51,6 +51,7 @@ IngestOptions ReadOptions(Service& s) {
     o.parser.macs.emplace_back(m, macs[i].Require<uint32_t>("emitter_id"));
   }
   o.pose_window_s = c.GetInRange<double>("pose_window_s", 0.5, 0.0, 60.0);
+  o.pose_extrapolate_s = c.GetInRange<double>("pose_extrapolate_s", 2.0, 0.0, 60.0);
   o.journal.path = c.Get<std::string>("journal", "");
   if (o.journal.path.empty())
     o.journal.path = io::DefaultDataDir() + "/ingest-" + std::to_string(o.vehicle_id) + ".journal";

@@ -10,20 +10,20 @@ double WrapAngle(double a) {
   return a <= -M_PI ? a + 2.0 * M_PI : a;
 }
 
-bool PoseBuffer::Add(const PoseState& s) {
+PoseBuffer::AddResult PoseBuffer::Add(const PoseState& s) {
   const Pose& p = s.pose;
   if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m) || !std::isfinite(p.z_m) ||
       !std::isfinite(p.psi_rad) || !std::isfinite(s.speed_mps) || !std::isfinite(s.turn_rate_rps))
-    return false;
+    return AddResult::kNotFinite;
   auto it = std::upper_bound(states_.begin(), states_.end(), s.stamp_ns,
                              [](int64_t t, const PoseState& e) { return t < e.stamp_ns; });
-  if (it != states_.begin() && std::prev(it)->stamp_ns == s.stamp_ns) return false;
+  if (it != states_.begin() && std::prev(it)->stamp_ns == s.stamp_ns) return AddResult::kRepeated;
   states_.insert(it, s);
   while (states_.size() > capacity_) states_.pop_front();
-  return true;
+  return AddResult::kAdded;
 }
 
-bool PoseBuffer::Lookup(int64_t t, int64_t window, Pose* out) const {
+bool PoseBuffer::Lookup(int64_t t, int64_t window, Pose* out, int64_t extrapolate) const {
   if (states_.empty()) return false;
   auto hi = std::upper_bound(states_.begin(), states_.end(), t,
                              [](int64_t v, const PoseState& e) { return v < e.stamp_ns; });
@@ -31,7 +31,7 @@ bool PoseBuffer::Lookup(int64_t t, int64_t window, Pose* out) const {
     // Newer than every state: dead reckoning from the newest (constant speed and turn rate).
     const PoseState& s = states_.back();
     const double dt = static_cast<double>(t - s.stamp_ns) * 1e-9;
-    if (t - s.stamp_ns > window) return false;
+    if (t - s.stamp_ns > (extrapolate >= 0 ? extrapolate : window)) return false;
     const double u = s.turn_rate_rps, half = 0.5 * u * dt;
     const double sinc = std::abs(half) < 1e-9 ? 1.0 : std::sin(half) / half;
     out->x_m = s.pose.x_m + s.speed_mps * sinc * std::cos(s.pose.psi_rad + half) * dt;

@@ -20,8 +20,8 @@ PoseState State(int64_t t, double x, double y, double psi, double v = 0, double 
 
 TEST(PoseBuffer, InterpolatesBetweenStates) {
   PoseBuffer b;
-  ASSERT_TRUE(b.Add(State(10 * kS, 0, 0, 0.0)));
-  ASSERT_TRUE(b.Add(State(11 * kS, 10, 20, 0.2)));
+  ASSERT_EQ(b.Add(State(10 * kS, 0, 0, 0.0)), PoseBuffer::AddResult::kAdded);
+  ASSERT_EQ(b.Add(State(11 * kS, 10, 20, 0.2)), PoseBuffer::AddResult::kAdded);
   Pose p;
   ASSERT_TRUE(b.Lookup(10 * kS + kS / 4, kS, &p));
   EXPECT_DOUBLE_EQ(p.x_m, 2.5);
@@ -61,9 +61,23 @@ TEST(PoseBuffer, NoPoseOutsideTheWindow) {
   EXPECT_EQ(p.x_m, 1);
 }
 
+TEST(PoseBuffer, ExtrapolatesFurtherThanItInterpolates) {
+  // A state stream that stalls for a second: dead reckoning past the newest state up to
+  // extrapolate_ns, while between states the window still applies.
+  PoseBuffer b;
+  EXPECT_EQ(b.Add(State(0, 0, 0, 0)), PoseBuffer::AddResult::kAdded);
+  EXPECT_EQ(b.Add(State(0, 5, 0, 0)), PoseBuffer::AddResult::kRepeated);
+  Pose p;
+  EXPECT_FALSE(b.Lookup(kS + kS / 2, kS / 2, &p));  // 1.5 s past the newest, window 0.5 s
+  EXPECT_TRUE(b.Lookup(kS + kS / 2, kS / 2, &p, 2 * kS));
+  EXPECT_FALSE(b.Lookup(3 * kS, kS / 2, &p, 2 * kS));
+  EXPECT_EQ(b.Add(State(4 * kS, 40, 0, 0)), PoseBuffer::AddResult::kAdded);
+  EXPECT_FALSE(b.Lookup(2 * kS, kS / 2, &p, 2 * kS));  // between states 2 s from both: none
+}
+
 TEST(PoseBuffer, RejectsNonFiniteAndKeepsCapacity) {
   PoseBuffer b(4);
-  EXPECT_FALSE(b.Add(State(0, NAN, 0, 0)));
+  EXPECT_EQ(b.Add(State(0, NAN, 0, 0)), PoseBuffer::AddResult::kNotFinite);
   for (int i = 0; i < 10; ++i) b.Add(State(i * kS, i, 0, 0));
   EXPECT_EQ(b.size(), 4u);
   // Out of order arrivals are sorted in.
