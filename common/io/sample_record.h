@@ -11,13 +11,15 @@ namespace meshsense::io {
 inline constexpr uint32_t kIngestJournal = 0x494E4731;  // "ING1"
 inline constexpr uint32_t kFusionJournal = 0x46555331;  // "FUS1"
 
-/// What fusion did with a measurement (ingest writes kFused).
+/// What fusion did with a measurement (ingest writes kFusedLive, the zero value). Both kFused*
+/// are fused: kFusedLive by the live filter as it arrived and by the batch, kFusedLate by the
+/// batch only.
 enum class SampleStatus : uint8_t {
-  kFused = 0,     ///< fused live by the sequential filter (and used by the batch)
-  kLate = 1,      ///< arrived by backfill or out of order: batch only
-  kNoPose = 2,    ///< held, not fused: no valid pose
-  kRejected = 3,  ///< held, not fused: failed a sanity check
-  kLost = 4,      ///< the source said it cannot supply this seq (tombstone)
+  kFusedLive = 0,  ///< fused live by the sequential filter (and used by the batch)
+  kFusedLate = 1,  ///< arrived by backfill or out of order: fused by the batch only
+  kNoPose = 2,     ///< held, not fused: no valid pose
+  kRejected = 3,   ///< held, not fused: failed a sanity check
+  kLost = 4,       ///< the source said it cannot supply this seq (tombstone)
 };
 
 struct SampleRecord {
@@ -29,7 +31,7 @@ struct SampleRecord {
   float psi_rad = 0;
   double x_m = 0, y_m = 0, z_m = 0;
   uint8_t flags = 0;  ///< RssiSample.flags
-  SampleStatus status = SampleStatus::kFused;
+  SampleStatus status = SampleStatus::kFusedLive;
 };
 
 inline constexpr size_t kSampleRecordBytes = 64;

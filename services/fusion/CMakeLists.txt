@@ -5,7 +5,7 @@ meshsense_library(fusion_core
   PUBLIC_DEPS meshsense::estimation meshsense::io meshsense::service meshsense::msg meshsense::validate)
 
 meshsense_executable(meshsense-fusion
-  SOURCES fusion_main.cc
+  SOURCES fusion_main.cc fusion_node.cc
   DEPS meshsense::fusion_core meshsense::service)
 
 meshsense_test(fusion_test

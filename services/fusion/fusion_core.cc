@@ -127,12 +127,12 @@ io::SampleStatus FusionCore::Classify(uint32_t, const msg::RssiSample& s, Source
     *reject = "too_many_emitters";
     return SampleStatus::kRejected;
   }
-  if (source == Source::kBackfill) return SampleStatus::kLate;
+  if (source == Source::kBackfill) return SampleStatus::kFusedLate;
   if (it != emitters_.end() && it->second.ukf &&
       s.stamp_ns() <
           it->second.newest_fused_ns - static_cast<int64_t>(options_.live_reorder_s * 1e9))
-    return SampleStatus::kLate;
-  return SampleStatus::kFused;
+    return SampleStatus::kFusedLate;
+  return SampleStatus::kFusedLive;
 }
 
 template <class T>
@@ -214,11 +214,11 @@ void FusionCore::Apply(const io::SampleRecord& r, int64_t steady_ns) {
     case SampleStatus::kRejected:
       ++veh.invalid;
       return;
-    case SampleStatus::kFused:
-    case SampleStatus::kLate:
+    case SampleStatus::kFusedLive:
+    case SampleStatus::kFusedLate:
       break;
   }
-  ++(r.status == SampleStatus::kLate ? veh.late : veh.live);
+  ++(r.status == SampleStatus::kFusedLate ? veh.late : veh.live);
   Emitter& e = *FindOrCreateEmitter(r.emitter_id);
   const estimation::RssiMeasurement m = ToMeasurement(r);
   const std::tuple<int64_t, uint32_t, uint64_t> key{r.stamp_ns, r.vehicle_id, r.seq};
@@ -231,7 +231,7 @@ void FusionCore::Apply(const io::SampleRecord& r, int64_t steady_ns) {
   ++e.total;
   e.newest_ns = std::max(e.newest_ns, r.stamp_ns);
   e.pending.push_back(m);
-  if (r.status == SampleStatus::kLate) {
+  if (r.status == SampleStatus::kFusedLate) {
     ++e.late;
     e.late_pending = true;
     e.last_late_steady_ns = steady_ns;

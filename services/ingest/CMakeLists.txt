@@ -5,7 +5,7 @@ meshsense_library(ingest_core
   PUBLIC_DEPS meshsense::receiver meshsense::io meshsense::service meshsense::msg meshsense::validate)
 
 meshsense_executable(meshsense-ingest
-  SOURCES ingest_main.cc
+  SOURCES ingest_main.cc ingest_node.cc
   DEPS meshsense::ingest_core meshsense::service)
 
 meshsense_test(ingest_test

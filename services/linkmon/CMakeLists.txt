@@ -6,3 +6,8 @@ meshsense_library(linkmon_core
 meshsense_executable(meshsense-linkmon
   SOURCES linkmon_main.cc linkmon_node.cc
   DEPS meshsense::linkmon_core meshsense::service meshsense::mesh)
+
+meshsense_test(linkmon_test
+  SOURCES test/linkmon_core_test.cc
+  DEPS meshsense::linkmon_core
+  LABELS unit)

@@ -77,7 +77,7 @@ TEST(SampleRecord, RoundTrip) {
   r.y_m = -2.5;
   r.z_m = 100;
   r.flags = 5;
-  r.status = SampleStatus::kLate;
+  r.status = SampleStatus::kFusedLate;
   char buf[kSampleRecordBytes];
   EncodeSample(r, buf);
   SampleRecord d;
@@ -90,7 +90,7 @@ TEST(SampleRecord, RoundTrip) {
   EXPECT_EQ(d.psi_rad, r.psi_rad);
   EXPECT_EQ(d.z_m, 100);
   EXPECT_EQ(d.flags, 5);
-  EXPECT_EQ(d.status, SampleStatus::kLate);
+  EXPECT_EQ(d.status, SampleStatus::kFusedLate);
   EXPECT_FALSE(DecodeSample(buf, 63, &d));
 }
 
