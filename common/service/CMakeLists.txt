@@ -1,6 +1,6 @@
 meshsense_library(service
-  SOURCES health.cc service.cc notify_listener.cc
-  PUBLIC_DEPS meshsense::dds meshsense::util meshsense::validate CLI11::CLI11
+  SOURCES health.cc service.cc notify_listener.cc journal_config.cc
+  PUBLIC_DEPS meshsense::dds meshsense::io meshsense::util meshsense::validate CLI11::CLI11
   PRIVATE_DEPS PkgConfig::SYSTEMD)
 
 meshsense_test(service_test

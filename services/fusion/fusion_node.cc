@@ -9,6 +9,7 @@
 
 #include "common/dds/endpoint.h"
 #include "common/dds/loop.h"
+#include "common/service/journal_config.h"
 #include "common/service/service.h"
 #include "services/fusion/batch_worker.h"
 #include "services/fusion/fusion_core.h"
@@ -93,19 +94,10 @@ NodeOptions ReadOptions(Service& s) {
   o.link_alive_s = c.GetInRange<double>("link_alive_s", 2.0, 0.01, 600.0);
   o.gap_grace_s = c.GetInRange<double>("gap_grace_s", 0.2, 0.0, 600.0);
   o.backfill_retry_s = c.GetInRange<double>("backfill_retry_s", 3.0, 0.05, 3600.0);
-  o.journal.path = c.Get<std::string>("journal", "");
-  if (o.journal.path.empty()) o.journal.path = io::DefaultDataDir() + "/fusion.journal";
-  o.journal.sync_interval_s = c.GetInRange<double>("journal_sync_interval_s", 0.2, 0.0, 60.0);
-  // Segments (docs/datapath.md, "Journal format"). Fusion's journal is its state (a restart
-  // replays it to rebuild the estimates), so by default it keeps every segment of the mission; a
-  // new mission starts a new journal. A ground station that must cap its disk sets a retention,
-  // and a restart then rebuilds from what is retained.
-  o.journal.segment_bytes = c.GetInRange<uint64_t>("journal_segment_bytes", uint64_t{64} << 20,
-                                                   uint64_t{64} << 10, uint64_t{1} << 36);
-  o.journal.retain_segments = c.GetInRange<int>("journal_retain_segments", 0, 0, 100000);
-  if (o.journal.retain_segments == 1)
-    c.Fail("journal_retain_segments",
-           "must be 0 (keep all) or at least 2 (the segment being written and one complete one)");
+  // Fusion's journal is its state (a restart replays it to rebuild the estimates), so by default
+  // it keeps every segment of the mission; a new mission starts a new journal. A ground station
+  // that must cap its disk sets a retention, and a restart then rebuilds from what is retained.
+  o.journal = ReadJournalOptions(c, {"fusion.journal", 0.2, 0});
 
   n.batch.p0 = o.tuning.p0;
   n.batch.r_db2 = o.tuning.r_db2;

@@ -19,6 +19,7 @@
 #include "common/dds/endpoint.h"
 #include "common/dds/loop.h"
 #include "common/io/serial.h"
+#include "common/service/journal_config.h"
 #include "common/service/service.h"
 #include "common/util/thread.h"
 #include "services/ingest/ingest_core.h"
@@ -54,22 +55,13 @@ IngestOptions ReadOptions(Service& s) {
   }
   o.pose_window_s = c.GetInRange<double>("pose_window_s", 0.5, 0.0, 60.0);
   o.pose_extrapolate_s = c.GetInRange<double>("pose_extrapolate_s", 2.0, 0.0, 60.0);
-  o.journal.path = c.Get<std::string>("journal", "");
-  if (o.journal.path.empty())
-    o.journal.path = io::DefaultDataDir() + "/ingest-" + std::to_string(o.vehicle_id) + ".journal";
-  // 0: every batch of lines is on stable storage (fdatasync) before it is published, so a power
-  // cut never loses a published measurement nor lets the restarted ingest reuse its seq
-  // (docs/datapath.md). A period > 0 trades that for fewer syncs.
-  o.journal.sync_interval_s = c.GetInRange<double>("journal_sync_interval_s", 0.0, 0.0, 60.0);
-  // Segments and retention (docs/datapath.md, "Journal format"): the journal is at most about
+  // Sync 0: every batch of lines is on stable storage (fdatasync) before it is published, so a
+  // power cut never loses a published measurement nor lets the restarted ingest reuse its seq
+  // (docs/datapath.md); a period > 0 trades that for fewer syncs. Retention: at most about
   // journal_retain_segments * journal_segment_bytes on disk (1 GiB by default), and backfill
   // reaches back as far as that holds.
-  o.journal.segment_bytes = c.GetInRange<uint64_t>("journal_segment_bytes", uint64_t{64} << 20,
-                                                   uint64_t{64} << 10, uint64_t{1} << 36);
-  o.journal.retain_segments = c.GetInRange<int>("journal_retain_segments", 16, 0, 100000);
-  if (o.journal.retain_segments == 1)
-    c.Fail("journal_retain_segments",
-           "must be 0 (keep all) or at least 2 (the segment being written and one complete one)");
+  o.journal = ReadJournalOptions(
+      c, {"ingest-" + std::to_string(o.vehicle_id) + ".journal", 0.0, /*retain_segments=*/16});
   o.backfill_rate_hz = c.GetInRange<double>("backfill_rate_hz", 1000.0, 1.0, 1e6);
   o.limits = s.limits();
   return o;
