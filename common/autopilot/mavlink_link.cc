@@ -2,6 +2,7 @@
 
 #include "common/autopilot/autopilot_link.h"
 #include "common/util/clock.h"
+#include "common/util/units.h"
 
 namespace meshsense::autopilot {
 
@@ -52,11 +53,6 @@ double HeadingRate(double roll, double pitch, double q, double r) {
 }
 
 namespace {
-
-double WrapPi(double a) {
-  a = std::remainder(a, 2 * M_PI);
-  return a <= -M_PI ? a + 2 * M_PI : a;
-}
 
 class MavlinkLink final : public AutopilotLink {
  public:
@@ -234,7 +230,7 @@ class MavlinkLink final : public AutopilotLink {
           ++bad_values_;
           return;
         }
-        events->push_back(ApAttitude{m.roll, m.pitch, WrapPi(m.yaw),
+        events->push_back(ApAttitude{m.roll, m.pitch, WrapAngle(m.yaw),
                                      HeadingRate(m.roll, m.pitch, m.pitchspeed, m.yawspeed)});
         break;
       }

@@ -4,13 +4,6 @@
 
 namespace meshsense::models {
 
-double WrapAngle(double a) {
-  constexpr double kPi = 3.14159265358979323846;
-  a = std::fmod(a + kPi, 2.0 * kPi);
-  if (a <= 0) a += 2.0 * kPi;
-  return a - kPi;
-}
-
 double BearingPredict(const Eigen::Vector4d& x, const Eigen::Vector2d& s) {
   return std::atan2(x[1] - s[1], x[0] - s[0]);
 }

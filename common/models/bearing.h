@@ -5,10 +5,12 @@
 
 #include <Eigen/Core>
 
+#include "common/util/units.h"
+
 namespace meshsense::models {
 
 /// Wraps an angle to (-pi, pi].
-double WrapAngle(double a);
+using ::meshsense::WrapAngle;  // common/util/units.h
 
 /// Bearing from sensor (xs, ys) to the target [rad].
 double BearingPredict(const Eigen::Vector4d& x, const Eigen::Vector2d& s);

@@ -3,6 +3,6 @@ meshsense_library(util
   PUBLIC_DEPS yaml-cpp spdlog::spdlog Threads::Threads)
 
 meshsense_test(util_test
-  SOURCES test/config_test.cc test/clock_test.cc test/thread_test.cc
+  SOURCES test/config_test.cc test/clock_test.cc test/thread_test.cc test/units_test.cc
   DEPS meshsense::util
   LABELS unit)

@@ -1,4 +1,5 @@
 #include "services/gateway/gateway_core.h"
+#include "common/util/units.h"
 
 #include <cmath>
 #include <sstream>
@@ -10,9 +11,7 @@ namespace meshsense::gateway {
 using autopilot::ApMode;
 using autopilot::GatewayActivity;
 
-namespace {
-int64_t Ns(double s) { return static_cast<int64_t>(std::llround(s * 1e9)); }
-}  // namespace
+namespace {}  // namespace
 
 std::string GatewayParams::CheckOrder(std::string* why) const {
   std::ostringstream os;
@@ -51,7 +50,7 @@ GatewayCore::GatewayCore(const GatewayParams& params, Health& health, int64_t no
 int64_t GatewayCore::PlanEnd(const msg::Plan& p) const {
   const double length =
       std::min(static_cast<double>(p.turn_rates().size()) * p.dt_s(), p_.plan_staleness_s);
-  return p.start_ns() + Ns(length);
+  return p.start_ns() + SecondsToNs(length);
 }
 
 bool GatewayCore::ValidTurnRate(double u) const {
@@ -178,12 +177,12 @@ Actions GatewayCore::Tick(int64_t now_ns) {
   if (last_heartbeat_rx_ns_ <= 0) last_heartbeat_rx_ns_ = now_ns;  // the clock became valid
   if (now_ns >= next_heartbeat_tx_ns_) {
     a.heartbeat = true;
-    next_heartbeat_tx_ns_ = now_ns + Ns(p_.heartbeat_period_s);
+    next_heartbeat_tx_ns_ = now_ns + SecondsToNs(p_.heartbeat_period_s);
   }
 
   // Autopilot liveness.
   const int64_t silence = now_ns - last_heartbeat_rx_ns_;
-  if (silence > Ns(p_.missed_heartbeats * p_.heartbeat_period_s)) {
+  if (silence > SecondsToNs(p_.missed_heartbeats * p_.heartbeat_period_s)) {
     if (!silent_) {
       silent_ = true;
       health_.Counter("autopilot_silent")++;
@@ -198,7 +197,7 @@ Actions GatewayCore::Tick(int64_t now_ns) {
     if (now_ns >= next_reconnect_ns_) {
       a.reconnect = true;
       health_.Counter("reconnects")++;
-      next_reconnect_ns_ = now_ns + Ns(p_.reconnect_period_s);
+      next_reconnect_ns_ = now_ns + SecondsToNs(p_.reconnect_period_s);
     }
   }
 
@@ -229,7 +228,8 @@ Actions GatewayCore::Tick(int64_t now_ns) {
     activity_ = GatewayActivity::kFlyingPlan;
     loiter_wanted_ = false;
     loiter_cmd_.reset();
-    const bool fresh = now_ns - airspeed_ns_ < Ns(p_.telemetry_timeout_s) && airspeed_mps_ > 1.0;
+    const bool fresh =
+        now_ns - airspeed_ns_ < SecondsToNs(p_.telemetry_timeout_s) && airspeed_mps_ > 1.0;
     const double v = fresh ? airspeed_mps_ : p_.airframe.v0_mps;
     autopilot::TurnRateSetpoint sp;
     sp.turn_rate_rps = *u;
@@ -247,7 +247,7 @@ Actions GatewayCore::Tick(int64_t now_ns) {
       if (mode_ != ApMode::kOffboard && mode_ != ApMode::kManual && now_ns >= offboard_.next_ns) {
         a.offboard = true;
         health_.Counter("offboard_requests")++;
-        offboard_.next_ns = now_ns + Ns(p_.command_retry_s);
+        offboard_.next_ns = now_ns + SecondsToNs(p_.command_retry_s);
       }
     }
   } else if (activity_ == GatewayActivity::kFlyingPlan) {
@@ -264,7 +264,7 @@ Actions GatewayCore::Tick(int64_t now_ns) {
       } else {
         a.loiter = *loiter_cmd_;
         ++loiter_.attempts;
-        loiter_.next_ns = now_ns + Ns(p_.command_retry_s);
+        loiter_.next_ns = now_ns + SecondsToNs(p_.command_retry_s);
         health_.Counter("loiter_commands")++;
       }
     }

@@ -5,11 +5,6 @@
 
 namespace meshsense::ingest {
 
-double WrapAngle(double a) {
-  a = std::remainder(a, 2.0 * M_PI);  // [-pi, pi]
-  return a <= -M_PI ? a + 2.0 * M_PI : a;
-}
-
 PoseBuffer::AddResult PoseBuffer::Add(const PoseState& s) {
   const Pose& p = s.pose;
   if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m) || !std::isfinite(p.z_m) ||

@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <deque>
 
+#include "common/util/units.h"
+
 namespace meshsense::ingest {
 
 struct Pose {
@@ -40,8 +42,5 @@ class PoseBuffer {
   size_t capacity_;
   std::deque<PoseState> states_;  // sorted by stamp
 };
-
-/// Wraps an angle to (-pi, pi].
-double WrapAngle(double a);
 
 }  // namespace meshsense::ingest

@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "common/util/units.h"
 #include "latency.h"
 #include "pipeline.h"
 
@@ -26,13 +27,6 @@ namespace {
 
 const char* Name(Layer l) { return l == Layer::kOurs ? "ours" : "raw"; }
 const char* Name(Style s) { return s == Style::kWaitSet ? "waitset" : "listener"; }
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const size_t i = static_cast<size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
-  return v[std::min(i, v.size() - 1)];
-}
 
 pid_t SpawnEcho(Layer layer, Style style, const Endpoints& e, uint64_t count) {
   std::vector<std::string> args = {"/proc/self/exe",  "--echo",

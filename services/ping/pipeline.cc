@@ -46,6 +46,7 @@
 #include "common/io/serial.h"
 #include "common/models/rssi.h"
 #include "common/util/clock.h"
+#include "common/util/units.h"
 
 extern char** environ;
 
@@ -69,13 +70,6 @@ constexpr uint32_t kVehicle = 1;
 // latency phase's rate, an emitter's next line comes later than this, so no line waits for it;
 // in the throughput phase it keeps fusion from publishing an estimate per measurement.
 constexpr double kEstimateIntervalS = 0.001;
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const size_t i = static_cast<size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
-  return v[std::min(i, v.size() - 1)];
-}
 
 std::string BinDir() {
   char buf[4096];

@@ -11,6 +11,7 @@
 #include "common/models/bearing.h"
 #include "common/planning/planner.h"
 #include "common/planning/utility.h"
+#include "common/util/units.h"
 
 namespace meshsense::planner {
 
@@ -18,13 +19,11 @@ namespace {
 
 constexpr double kNs = 1e9;
 
-int64_t Ns(double s) { return static_cast<int64_t>(std::llround(s * kNs)); }
-
 models::Pose2 Fly(models::Pose2 p, const std::vector<double>& rates, int64_t from_rel_ns,
                   int64_t to_rel_ns, double dt_s, double v) {
   // Integrates exactly over [from, to] (relative to the plan's start) through the
   // piecewise-constant schedule; before 0 and after the last step the aircraft flies straight.
-  const int64_t dt_ns = Ns(dt_s);
+  const int64_t dt_ns = SecondsToNs(dt_s);
   int64_t t = from_rel_ns;
   while (t < to_rel_ns) {
     int64_t step_end;
@@ -120,12 +119,12 @@ void PlannerCore::OnEstimate(uint32_t emitter, const EstimateRecord& e) {
 }
 
 int64_t PlannerCore::EpochStartNs(uint32_t k) const {
-  return static_cast<int64_t>(k) * Ns(c_.epoch_s);
+  return static_cast<int64_t>(k) * SecondsToNs(c_.epoch_s);
 }
 
 uint32_t PlannerCore::EpochFor(int64_t now_ns) const {
   if (now_ns <= 0) return 0;
-  return static_cast<uint32_t>((now_ns + Ns(c_.lead_s)) / Ns(c_.epoch_s));
+  return static_cast<uint32_t>((now_ns + SecondsToNs(c_.lead_s)) / SecondsToNs(c_.epoch_s));
 }
 
 std::optional<PlanRecord> PlannerCore::LatestPlan(uint32_t v) const {
@@ -266,7 +265,7 @@ bool PlannerCore::StartOf(uint32_t v, uint32_t k, models::Pose2* pose, double* s
   const bool plan_covers =
       pl != plans_.end() &&
       tk < pl->second.start_ns +
-               Ns(pl->second.dt_s * static_cast<double>(pl->second.turn_rates.size()));
+               SecondsToNs(pl->second.dt_s * static_cast<double>(pl->second.turn_rates.size()));
   if (pl != plans_.end() && (plan_covers || !fresh_state)) {
     *pose = PoseAt(pl->second, tk);
     *speed = pl->second.speed_mps;
@@ -468,7 +467,7 @@ PlannerCore::Decision PlannerCore::Tick(int64_t now_ns, double wall_budget_s) {
   d.epoch = k;
   if (k == 0 || k <= last_planned_) return d;
   const int64_t tk = EpochStartNs(k);
-  if (now_ns > tk + Ns(c_.step_s)) {
+  if (now_ns > tk + SecondsToNs(c_.step_s)) {
     last_planned_ = k;  // too late for this epoch; the next one opens in time
     d.why = "missed";
     return d;
@@ -481,7 +480,7 @@ PlannerCore::Decision PlannerCore::Tick(int64_t now_ns, double wall_budget_s) {
     auto it = plans_.find(order[i]);
     if (it == plans_.end() || it->second.epoch != k) all_held = false;
   }
-  const int64_t deadline = tk - Ns(c_.lead_s) + Ns(c_.slot_s * (p + 1));
+  const int64_t deadline = tk - SecondsToNs(c_.lead_s) + SecondsToNs(c_.slot_s * (p + 1));
   if (!all_held && now_ns < deadline) return d;
   d.why = all_held ? "all higher-priority plans held" : "deadline";
 

@@ -1,4 +1,5 @@
 #include "services/sim/emulated_autopilot.h"
+#include "common/util/units.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,10 +8,6 @@
 namespace meshsense::sim {
 
 namespace {
-double WrapPi(double a) {
-  a = std::remainder(a, 2 * M_PI);
-  return a <= -M_PI ? a + 2 * M_PI : a;
-}
 constexpr double kLoiterBend = 2.0;   // atan(kLoiterBend (d - R) / R)
 constexpr double kHeadingGain = 1.0;  // [1/s]
 }  // namespace
@@ -37,7 +34,7 @@ double LoiterTurnRate(const models::Pose2& pose, double cx, double cy, double ra
   const double dir = direction >= 0 ? 1.0 : -1.0;
   const double course = bearing + dir * (M_PI / 2 + std::atan(kLoiterBend * (d - radius) / radius));
   const double feed_forward = dir * v / radius * std::max(0.0, 1.0 - std::abs(d - radius) / radius);
-  const double u = feed_forward + kHeadingGain * WrapPi(course - pose.psi_rad);
+  const double u = feed_forward + kHeadingGain * WrapAngle(course - pose.psi_rad);
   return std::clamp(u, -omega_max, omega_max);
 }
 
@@ -158,7 +155,7 @@ void EmulatedAutopilot::Step(double dt, int64_t now_ns) {
   else
     omega_ = u;
   pose_ = models::UnicycleStep(pose_, omega_, airframe_.v0_mps, dt);
-  pose_.psi_rad = WrapPi(pose_.psi_rad);
+  pose_.psi_rad = WrapAngle(pose_.psi_rad);
   const double climb = settings_.climb_rate_mps * dt;
   altitude_m_ += std::clamp(target_altitude_m_ - altitude_m_, -climb, climb);
 }
