@@ -20,8 +20,8 @@ using Vec4 = Eigen::Vector4d;
 using Mat4 = Eigen::Matrix4d;
 
 /// Fixed capacities of the planning inner loop (no allocation while evaluating).
-inline constexpr int kMaxVehicles = 8;
-inline constexpr int kMaxTargets = 8;
+inline constexpr int kMaxVehicles = 16;
+inline constexpr int kMaxTargets = 64;
 inline constexpr int kMaxSteps = 64;
 
 /// How measurements reach the fusion center: always (perfect), over one link to the base

@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "common/planning/planner.h"
@@ -73,9 +74,9 @@ void BM_UtilityEval(benchmark::State& state) {
 }
 BENCHMARK(BM_UtilityEval)->Args({1, 1})->Args({1, 3})->Args({3, 3})->Args({4, 1});
 
-// One planning epoch of `state.range(0)` vehicles over 3 emitters, multi-hop, with options `o`.
-void RunEpochs(benchmark::State& state, planning::PlannerOptions o) {
-  const Scenario s = BenchScenario(static_cast<int>(state.range(0)), 3, 3);
+// One planning epoch of `vehicles` vehicles over `targets` emitters, multi-hop, with options `o`.
+void RunEpochs(benchmark::State& state, planning::PlannerOptions o, int vehicles, int targets) {
+  const Scenario s = BenchScenario(vehicles, targets, 3);
   uint64_t seed = 1;
   int evaluations = 0;
   for (auto _ : state) {
@@ -89,15 +90,32 @@ void RunEpochs(benchmark::State& state, planning::PlannerOptions o) {
 
 // A full hierarchical epoch at the default budget (GaOptions: 5000 evaluations per vehicle, 5x
 // the thesis's 1000): one pass in the given order.
-void BM_PlanEpoch(benchmark::State& state) { RunEpochs(state, planning::PlannerOptions{}); }
+void BM_PlanEpoch(benchmark::State& state) {
+  RunEpochs(state, planning::PlannerOptions{}, static_cast<int>(state.range(0)), 3);
+}
 BENCHMARK(BM_PlanEpoch)->Arg(3)->Arg(4)->Unit(benchmark::kMillisecond);
+
+// Scale (docs/planning.md, "Scale"): BM_PlanEpoch/<vehicles>/<emitters> for 8 and 16 aircraft
+// with 10 and 50 emitters, the same epoch.
+void PlanEpochScaled(benchmark::State& state, int vehicles, int targets) {
+  RunEpochs(state, planning::PlannerOptions{}, vehicles, targets);
+}
+const bool kScaledRegistered = [] {
+  for (int v : {8, 16})
+    for (int t : {10, 50})
+      benchmark::RegisterBenchmark(
+          ("BM_PlanEpoch/" + std::to_string(v) + "/" + std::to_string(t)).c_str(), PlanEpochScaled,
+          v, t)
+          ->Unit(benchmark::kMillisecond);
+  return true;
+}();
 
 // The epoch the lab's closed loop and experiments plan with: the `auto` order (nearest to the base
 // first) followed by best-response refinement rounds (PlannerOptions::refine_rounds).
 void BM_PlanEpochAuto(benchmark::State& state) {
   planning::PlannerOptions o;
   o.ordering = planning::Ordering::kAuto;
-  RunEpochs(state, o);
+  RunEpochs(state, o, static_cast<int>(state.range(0)), 3);
 }
 BENCHMARK(BM_PlanEpochAuto)->Arg(3)->Arg(4)->Unit(benchmark::kMillisecond);
 
