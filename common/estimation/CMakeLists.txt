@@ -2,11 +2,11 @@
 # consistency and Cramer-Rao bounds, measurement simulator. Eigen and Ceres only: no DDS, no I/O.
 meshsense_library(estimation
   SOURCES estimator.cc ekf.cc ukf.cc pf.cc bearings.cc batch.cc consistency.cc simulate.cc
-          experiment.cc gaussian_sum.cc
+          gaussian_sum.cc
   PUBLIC_DEPS meshsense::models Eigen3::Eigen Ceres::ceres)
 
 meshsense_test(estimation_test
   SOURCES test/filters_test.cc test/batch_test.cc test/consistency_test.cc test/simulate_test.cc
           test/bearings_test.cc test/gaussian_sum_test.cc test/pf_test.cc
-  DEPS meshsense::estimation
+  DEPS meshsense::estimation meshsense::lab
   LABELS unit)

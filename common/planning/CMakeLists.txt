@@ -2,7 +2,7 @@
 # information), the GA, the hierarchical / centralised planners and the receding-horizon loop.
 # Pure C++ and Eigen: no DDS, no I/O.
 meshsense_library(planning
-  SOURCES scenario.cc utility.cc full_mi.cc ga.cc planner.cc roles.cc experiments.cc
+  SOURCES scenario.cc utility.cc full_mi.cc ga.cc planner.cc roles.cc
   PUBLIC_DEPS meshsense::models Eigen3::Eigen)
 
 # The eval-utility document (docs/contracts.md), kept out of the core so it needs no JSON library.
@@ -10,9 +10,9 @@ meshsense_library(planning_json
   SOURCES scenario_json.cc
   PUBLIC_DEPS meshsense::planning nlohmann_json::nlohmann_json)
 
-# The receding-horizon closed loop and the chapter-6 experiments (needs the estimation core's UKF).
+# The receding-horizon closed loop (needs the estimation core's UKF).
 meshsense_library(planning_sim
-  SOURCES closed_loop.cc loop_experiments.cc
+  SOURCES closed_loop.cc
   PUBLIC_DEPS meshsense::planning meshsense::estimation)
 
 meshsense_test(planning_test
@@ -28,5 +28,5 @@ meshsense_test(planning_json_test
 
 meshsense_test(planning_sim_test
   SOURCES test/closed_loop_test.cc
-  DEPS meshsense::planning_sim
+  DEPS meshsense::planning_sim meshsense::lab
   LABELS unit)

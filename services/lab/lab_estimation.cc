@@ -1,5 +1,5 @@
 // Chapter 5 experiments (issue 3): `filters`, the EKF / UKF / 2-state UKF / particle filter /
-// batch comparison on simulated flights (common/estimation/experiment.h).
+// batch comparison on simulated flights (common/lab/filter_experiment.h).
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -10,8 +10,8 @@
 
 #include "common/estimation/batch.h"
 #include "common/estimation/consistency.h"
-#include "common/estimation/experiment.h"
 #include "common/estimation/random.h"
+#include "common/lab/filter_experiment.h"
 #include "lab.h"
 
 namespace meshsense::lab {

@@ -8,8 +8,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "common/lab/planning_experiments.h"
 #include "common/planning/closed_loop.h"
-#include "common/planning/experiments.h"
 #include "common/planning/rng.h"
 #include "lab.h"
 #include "services/planner/planner_core.h"

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "common/planning/experiments.h"
+#include "common/lab/planning_experiments.h"
 #include "common/planning/full_mi.h"
 #include "common/planning/ga.h"
 #include "common/planning/rng.h"

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <thread>
 
-#include "common/planning/experiments.h"
+#include "common/lab/planning_experiments.h"
 #include "common/planning/planner.h"
 #include "common/planning/rng.h"
 #include "common/planning/utility.h"

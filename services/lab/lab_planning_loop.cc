@@ -11,8 +11,8 @@
 #include <stdexcept>
 #include <thread>
 
-#include "common/planning/experiments.h"
-#include "common/planning/loop_experiments.h"
+#include "common/lab/loop_experiments.h"
+#include "common/lab/planning_experiments.h"
 #include "common/planning/rng.h"
 #include "lab.h"
 

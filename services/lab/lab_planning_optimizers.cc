@@ -29,7 +29,7 @@
 #include <pagmo/population.hpp>
 #include <pagmo/problem.hpp>
 
-#include "common/planning/experiments.h"
+#include "common/lab/planning_experiments.h"
 #include "common/planning/ga.h"
 #include "common/planning/planner.h"
 #include "common/planning/rng.h"

@@ -8,10 +8,10 @@
 #include <gtest/gtest.h>
 
 #include "common/estimation/consistency.h"
-#include "common/estimation/experiment.h"
 #include "common/estimation/random.h"
 #include "common/estimation/simulate.h"
 #include "common/estimation/ukf.h"
+#include "common/lab/filter_experiment.h"
 
 namespace meshsense::estimation {
 namespace {

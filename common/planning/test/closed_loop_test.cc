@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "common/planning/loop_experiments.h"
+#include "common/lab/loop_experiments.h"
 
 namespace meshsense::planning {
 namespace {

@@ -1,4 +1,4 @@
-#include "common/planning/experiments.h"
+#include "common/lab/planning_experiments.h"
 
 #include <algorithm>
 #include <cmath>

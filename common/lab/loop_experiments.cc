@@ -1,4 +1,4 @@
-#include "common/planning/loop_experiments.h"
+#include "common/lab/loop_experiments.h"
 
 #include <cmath>
 #include <memory>
@@ -6,8 +6,8 @@
 
 #include "common/estimation/random.h"
 #include "common/estimation/simulate.h"
+#include "common/lab/planning_experiments.h"
 #include "common/models/rssi.h"
-#include "common/planning/experiments.h"
 #include "common/planning/rng.h"
 
 namespace meshsense::planning {

@@ -1,4 +1,4 @@
-#include "common/estimation/experiment.h"
+#include "common/lab/filter_experiment.h"
 
 #include <cmath>
 #include <memory>
