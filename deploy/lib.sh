@@ -22,6 +22,7 @@ MESHSENSE_PACKAGES=(
   chromium chromium-driver python3-selenium          # the console's test in a real (headless) browser
   cyclonedds-dev cyclonedds-tools                    # an outside DDS implementation and its idlc (DDS interop tests)
   libzstd-dev                                        # MCAP chunk compression (meshsense-record)
+  libgeographiclib-dev                               # WGS-84 geodesy of the local frame (common/protocol)
 )
 
 log() { echo "[meshsense] $*" >&2; }

@@ -1,7 +1,8 @@
 # protocol: pure codecs for the autopilot link (MAVLink 2 framing and messages, the meshsense CAN
 # frame set) and WGS-84 <-> local-frame conversion. No I/O, no DDS, no clocks.
 meshsense_library(protocol
-  SOURCES mavlink.cc can_frames.cc geodetic.cc)
+  SOURCES mavlink.cc can_frames.cc geodetic.cc
+  PUBLIC_DEPS PkgConfig::GEOGRAPHICLIB)
 
 meshsense_test(mavlink_codec_test
   SOURCES test/mavlink_codec_test.cc

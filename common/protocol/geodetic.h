@@ -3,9 +3,12 @@
 /// configured origin. x and y are the East-North-Up tangent-plane coordinates of the point's
 /// projection to the origin's ellipsoidal height; z is the height above the origin (flat ground,
 /// so z is AGL as docs/models.md defines it). The two conversions invert each other to well below a
-/// millimetre within tens of kilometres of the origin.
+/// millimetre within tens of kilometres of the origin. The geodesy is GeographicLib's (Debian's
+/// libgeographiclib: `Geocentric`, `LocalCartesian`); this file only fixes the frame's axes.
 
 #include <array>
+
+#include <GeographicLib/LocalCartesian.hpp>
 
 namespace meshsense::protocol {
 
@@ -31,8 +34,7 @@ inline constexpr double kF = 1.0 / 298.257223563;  ///< flattening
 inline constexpr double kE2 = kF * (2.0 - kF);     ///< first eccentricity squared
 }  // namespace wgs84
 
-/// Earth-centred, Earth-fixed [m] of a geodetic point, and back (iterative, exact to ~1e-9 m
-/// near the surface).
+/// Earth-centred, Earth-fixed [m] of a geodetic point, and back (GeographicLib::Geocentric).
 std::array<double, 3> GeodeticToEcef(const Geodetic& g);
 Geodetic EcefToGeodetic(const std::array<double, 3>& ecef);
 
@@ -44,11 +46,8 @@ class LocalFrame {
   const Geodetic& origin() const { return origin_; }
 
  private:
-  /// ENU of an ECEF point relative to the origin.
-  std::array<double, 3> Enu(const std::array<double, 3>& ecef) const;
   Geodetic origin_;
-  std::array<double, 3> origin_ecef_;
-  double sin_lat_, cos_lat_, sin_lon_, cos_lon_;
+  GeographicLib::LocalCartesian enu_;  // East-North-Up about the origin
 };
 
 }  // namespace meshsense::protocol

@@ -17,6 +17,28 @@ TEST(Geodetic, EcefRoundTrip) {
   }
 }
 
+TEST(Geodetic, GeographicLibsPublishedCartConvertExamples) {
+  // GeographicLib's CartConvert documentation: "echo 33.3 44.4 6000 | CartConvert" gives
+  // 3816209.60 3737108.55 3485109.57, and with "-l 33 44 20" (a local frame there) 37288.97
+  // 33374.29 5783.64 (East, North, Up).
+  const auto e = GeodeticToEcef({33.3, 44.4, 6000});
+  EXPECT_NEAR(e[0], 3816209.60, 0.005);
+  EXPECT_NEAR(e[1], 3737108.55, 0.005);
+  EXPECT_NEAR(e[2], 3485109.57, 0.005);
+  // Our frame is North-East with z the height above the origin: x, y are the ENU of the point's
+  // projection to the origin's height, so check them against the same point at 20 m.
+  LocalFrame f({33, 44, 20});
+  const LocalPoint p = f.ToLocal({33.3, 44.4, 6000});
+  EXPECT_NEAR(p.z_m, 5980.0, 1e-9);
+  const LocalPoint q = f.ToLocal({33.3, 44.4, 20});
+  EXPECT_NEAR(q.y_m, p.y_m, 1e-9);
+  // The ENU of the point projected to 20 m, by the same tool: "echo 33.3 44.4 20 | CartConvert -l
+  // 33 44 20" gives 37254.079964 33342.917546 -196.169261 (GeographicLib 2.1.2); 34.9 m and 31.4 m
+  // short of the published ENU at 6000 m, the tilt of the vertical over 50 km.
+  EXPECT_NEAR(p.y_m, 37254.079964, 1e-5);
+  EXPECT_NEAR(p.x_m, 33342.917546, 1e-5);
+}
+
 TEST(Geodetic, KnownEcefOfTheEquatorAndPrimeMeridian) {
   const auto e = GeodeticToEcef({0, 0, 0});
   EXPECT_NEAR(e[0], wgs84::kA, 1e-6);

@@ -21,6 +21,8 @@ find_package(spdlog REQUIRED)
 find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
 find_package(Ceres REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(GEOGRAPHICLIB REQUIRED IMPORTED_TARGET geographiclib)
 
 # Fuzzing flags: coverage-guided, address + undefined behaviour checks, every UB report fatal.
 set(FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
@@ -54,7 +56,7 @@ fuzz_target(fuzz_config
 fuzz_target(fuzz_scenario
   SOURCES ${S}/tests/fuzz/targets/fuzz_scenario.cc ${S}/services/sim/scenario.cc
           ${S}/common/util/config.cc ${S}/common/protocol/geodetic.cc ${MODELS}
-  LIBS yaml-cpp Eigen3::Eigen)
+  LIBS yaml-cpp Eigen3::Eigen PkgConfig::GEOGRAPHICLIB)
 
 set(GEN ${MESHSENSE_GEN_DIR}/meshsense/msg)
 
