@@ -170,7 +170,9 @@ TEST(Identity, AircraftTwoCannotSpeakForAircraftOne) {
   dds::Reader<msg::Plan> plans(*rig.participant);
   dds::Waiter plan_wait(plans.data_condition());
   std::optional<msg::Plan> own;
-  for (int i = 0; i < 50 && !own; ++i) {
+  // Up to 30 s: with DDS Security a late-joining reader first authenticates (a handshake per
+  // participant), which took more than 10 s once on a loaded 2-core machine.
+  for (int i = 0; i < 150 && !own; ++i) {
     plan_wait.Wait(0.2);
     msg::Plan m;
     dds::Reader<msg::Plan>::SampleInfo info;
