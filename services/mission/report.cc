@@ -283,7 +283,10 @@ json BuildReport(const ReportInput& in) {
     const uint64_t rejected = d.no_pose + d.invalid + d.lost_at_source;
     const int64_t lost =
         static_cast<int64_t>(taken) - static_cast<int64_t>(fused) - static_cast<int64_t>(rejected);
-    const uint64_t journalled = Current(in, a.id, "ingest", "measurements");
+    // The journal's last seq (its gauge survives ingest restarts; `measurements` counts only the
+    // current process's).
+    const uint64_t journalled = std::max(Current(in, a.id, "ingest", "last_seq"),
+                                         Current(in, a.id, "ingest", "measurements"));
     produced += taken;
     journalled_sum += journalled;
     fused_total += fused;
