@@ -26,6 +26,9 @@ namespace {
 
 constexpr double kProbFloor = 1e-3;
 constexpr double kOffsetMax = 0.3;
+constexpr double kCenterMin = -1e4, kCenterMax = 1e5;      // [m]
+constexpr double kLogWidthMin = 0.0, kLogWidthMax = 11.5;  // width 1 m .. 100 km
+constexpr double kOffsetLogitMax = 30.0;
 
 // Parameters: [center_m, log(width_m), t] with offset = kOffsetMax * sigmoid(t).
 struct NegLogPosterior {
@@ -38,9 +41,13 @@ struct NegLogPosterior {
     using std::erfc;
     using std::exp;
     using std::log;
-    const T center = p[0];
-    const T width = exp(p[1]);
-    const T offset = T(kOffsetMax) / (T(1.0) + exp(-p[2]));
+    // The line search may probe far-away steps: each parameter is held in a range where every
+    // term and derivative stays finite (a non-finite value there aborts inside Ceres's Wolfe
+    // zoom, a CHECK, not an error return: docs/operations.md "Link-model fit").
+    const T center = Clamp(p[0], kCenterMin, kCenterMax);
+    const T width = exp(Clamp(p[1], kLogWidthMin, kLogWidthMax));
+    const T offset =
+        T(kOffsetMax) / (T(1.0) + exp(-Clamp(p[2], -kOffsetLogitMax, kOffsetLogitMax)));
     T nll(0.0);
     for (int b = 0; b < LinkObservations::kBins; ++b) {
       const double n = obs->sent(b);
@@ -52,10 +59,18 @@ struct NegLogPosterior {
       nll -= T(k) * log(beta) + T(n - k) * log(T(1.0) - beta);
     }
     const T dc = (center - T(prior.mean.center_m)) / T(prior.center_sd_m);
-    const T dw = (p[1] - T(std::log(prior.mean.width_m))) / T(prior.log_width_sd);
+    const T dw = (log(width) - T(std::log(prior.mean.width_m))) / T(prior.log_width_sd);
     const T doff = (offset - T(prior.mean.offset)) / T(prior.offset_sd);
     cost[0] = nll + T(0.5) * (dc * dc + dw * dw + doff * doff);
     return true;
+  }
+
+  // x held in [lo, hi], keeping the Jet type (zero derivative outside).
+  template <class T>
+  static T Clamp(const T& x, double lo, double hi) {
+    if (x < T(lo)) return T(lo) + T(0.0) * x;
+    if (x > T(hi)) return T(hi) + T(0.0) * x;
+    return x;
   }
 };
 
@@ -85,7 +100,10 @@ LinkFit FitLinkModel(const LinkObservations& obs, const LinkPrior& prior,
     fit.message = "solver failed: " + summary.message;
     return fit;
   }
-  fit.model = models::LinkModel::Erfc(p[0], std::exp(p[1]), kOffsetMax / (1 + std::exp(-p[2])));
+  fit.model = models::LinkModel::Erfc(
+      std::clamp(p[0], kCenterMin, kCenterMax),
+      std::exp(std::clamp(p[1], kLogWidthMin, kLogWidthMax)),
+      kOffsetMax / (1 + std::exp(-std::clamp(p[2], -kOffsetLogitMax, kOffsetLogitMax))));
   fit.ok = true;
   fit.iterations = static_cast<int>(summary.iterations.size());
   fit.message = summary.message;
