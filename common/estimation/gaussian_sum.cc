@@ -39,9 +39,10 @@ Status RssiGaussianSumUkf::DoReset(const Vec4& mean, const Mat4& cov) {
 }
 
 Status RssiGaussianSumUkf::InitializeDisc(const Vec3& sensor, const Eigen::Vector2d& radio_mean,
-                                          const Eigen::Matrix2d& radio_cov) {
+                                          const Eigen::Matrix2d& radio_cov, const Area* area) {
   if (!weights_ok_ || !ValidRssiInput(0.0, sensor) || !radio_mean.allFinite() ||
-      !radio_cov.allFinite() || !(options_.spacing_m > 0) || !(options_.listen_radius_m > 0)) {
+      !radio_cov.allFinite() || !(options_.spacing_m > 0) || !(options_.listen_radius_m > 0) ||
+      (area && (!area->mean.allFinite() || !(area->sigma_m > 0)))) {
     return Record(Status::kInvalidInput);
   }
   Eigen::Matrix2d rc = 0.5 * (radio_cov + radio_cov.transpose());
@@ -53,11 +54,15 @@ Status RssiGaussianSumUkf::InitializeDisc(const Vec3& sensor, const Eigen::Vecto
   p(0, 0) = p(1, 1) = sd * sd;
   if (!options_.fix_radio) p.bottomRightCorner<2, 2>() = rc;
   comp_.clear();
-  const double logw = -std::log(static_cast<double>(centres.size()));
+  // The area's density at a component is that of N(area mean, (sigma^2 + sd^2) I) at its centre:
+  // the search prior convolved with the component's own spread.
+  const double v = area ? area->sigma_m * area->sigma_m + sd * sd : 1.0;
   for (const auto& c : centres) {
-    comp_.push_back(
-        Component{Vec4(sensor[0] + c[0], sensor[1] + c[1], radio_mean[0], radio_mean[1]), p, logw});
+    const Eigen::Vector2d at(sensor[0] + c[0], sensor[1] + c[1]);
+    const double logw = area ? -0.5 * (at - area->mean).squaredNorm() / v : 0.0;
+    comp_.push_back(Component{Vec4(at[0], at[1], radio_mean[0], radio_mean[1]), p, logw});
   }
+  Normalize(&comp_);
   since_merge_ = 0;
   ComputeMoments();
   MarkInitialized();

@@ -47,11 +47,18 @@ class RssiGaussianSumUkf final : public RssiEstimator {
   Vec4 mean() const override { return mean_; }
   Mat4 covariance() const override { return cov_; }
 
+  /// Where the team was told to look: an isotropic Gaussian over the emitter's (x, y).
+  struct Area {
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    double sigma_m = 0;
+  };
+
   /// Components on a hexagonal grid over the disc of options.listen_radius_m around the sensor's
-  /// (x, y), equal weights; kappa and alpha from N(radio_mean, radio_cov) (their mean and
-  /// covariance, shared by all components).
+  /// (x, y); kappa and alpha from N(radio_mean, radio_cov) (their mean and covariance, shared by
+  /// all components). Equal weights, or with `area` each component weighted by the area's density
+  /// at its centre (the disc times the search prior, docs/estimation.md "Search areas").
   Status InitializeDisc(const Vec3& sensor, const Eigen::Vector2d& radio_mean,
-                        const Eigen::Matrix2d& radio_cov);
+                        const Eigen::Matrix2d& radio_cov, const Area* area = nullptr);
 
   /// A trusted Gaussian prior N(mean, cov), split into components where its position spread is
   /// wider than one component (hexagonal grid out to 3.5 sigma of N(mean, cov - S), S the component

@@ -28,13 +28,19 @@
       </transport_descriptor>
     </transport_descriptors>
 
+    <!-- Lease 300 s: a participant is dropped only after 5 minutes unheard. Over a lossy mesh
+         a short lease expires on one side only (its peer's announcements lost, its own heard);
+         Fast DDS then re-discovers the participant but not its endpoints, and a reader stays
+         unmatched for good (a mission lost 1085 measurements so with 6 s). A killed process's
+         participant lingers this long on its peers, harmless: its restart is a new participant.
+         docs/operations.md "Rediscovery". -->
     <participant profile_name="meshsense_participant" is_default_profile="true">
       <rtps>
         <userTransports><transport_id>meshsense_shm</transport_id><transport_id>meshsense_udp_loopback</transport_id></userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
           <discovery_config>
-            <leaseDuration><sec>6</sec></leaseDuration>
+            <leaseDuration><sec>300</sec></leaseDuration>
             <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
           </discovery_config>
           <avoid_builtin_multicast>true</avoid_builtin_multicast>
@@ -53,7 +59,7 @@
         <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
           <discovery_config>
-            <leaseDuration><sec>6</sec></leaseDuration>
+            <leaseDuration><sec>300</sec></leaseDuration>
             <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
           </discovery_config>
           <avoid_builtin_multicast>true</avoid_builtin_multicast>

@@ -98,7 +98,11 @@ void BatchWorker::Solve(const BatchJob& job, BatchResult* r) {
     smoother = std::make_unique<estimation::BatchSmoother>(options_);
     first = true;
   }
-  smoother->SetPrior(job.prior_mean);  // moves when an earlier measurement arrives late
+  // Moves when an earlier measurement arrives late (no search area), else the area's.
+  if (job.prior_cov)
+    smoother->SetPrior(job.prior_mean, *job.prior_cov);
+  else
+    smoother->SetPrior(job.prior_mean);
   for (const auto& m : job.added) smoother->Add(m);
   if (first && job.guess) smoother->SetInitialGuess(*job.guess);
   r->summary = smoother->Solve();

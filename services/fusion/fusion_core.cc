@@ -193,6 +193,18 @@ void FusionCore::Add(uint32_t vehicle, const msg::RssiSample& s, Source source, 
   Apply(r, steady_ns);
 }
 
+estimation::Mat4 FusionCore::PriorCov(uint32_t emitter) const {
+  estimation::Mat4 p = options_.tuning.p0;
+  const auto area = options_.search.find(emitter);
+  if (area != options_.search.end()) {
+    p.topLeftCorner<2, 2>().setZero();
+    p(0, 0) = p(1, 1) = area->second.sigma_m * area->second.sigma_m;
+    p.topRightCorner<2, 2>().setZero();
+    p.bottomLeftCorner<2, 2>().setZero();
+  }
+  return p;
+}
+
 FusionCore::Emitter* FusionCore::FindOrCreateEmitter(uint32_t id) {
   auto [it, created] = emitters_.try_emplace(id);
   if (created) it->second.id = id;
@@ -222,7 +234,12 @@ void FusionCore::Apply(const io::SampleRecord& r, int64_t steady_ns) {
   Emitter& e = *FindOrCreateEmitter(r.emitter_id);
   const estimation::RssiMeasurement m = ToMeasurement(r);
   const std::tuple<int64_t, uint32_t, uint64_t> key{r.stamp_ns, r.vehicle_id, r.seq};
-  if (e.total == 0 || key < e.prior_key) {
+  const auto area = options_.search.find(r.emitter_id);
+  if (area != options_.search.end()) {
+    // Where the team was told to look (docs/estimation.md "Search areas").
+    e.prior_mean = estimation::Vec4(area->second.mean.x(), area->second.mean.y(),
+                                    options_.prior_kappa_dbm, options_.prior_alpha);
+  } else if (e.total == 0 || key < e.prior_key) {
     // Truth is unknown: start at the measuring aircraft's position (docs/estimation.md, thesis
     // ch. 5.1.1: "from the sensing aircraft within the detection range"), the earliest one's.
     e.prior_mean = estimation::Vec4(r.x_m, r.y_m, options_.prior_kappa_dbm, options_.prior_alpha);
@@ -243,11 +260,12 @@ void FusionCore::Apply(const io::SampleRecord& r, int64_t steady_ns) {
       auto gs = std::make_unique<estimation::RssiGaussianSumUkf>(options_.tuning, options_.ukf,
                                                                  options_.gaussian_sum);
       gs->InitializeDisc(m.sensor, e.prior_mean.tail<2>(),
-                         options_.tuning.p0.bottomRightCorner<2, 2>());
+                         options_.tuning.p0.bottomRightCorner<2, 2>(),
+                         area != options_.search.end() ? &area->second : nullptr);
       e.ukf = std::move(gs);
     } else {
       e.ukf = std::make_unique<estimation::RssiUkf>(options_.tuning, options_.ukf);
-      e.ukf->Reset(e.prior_mean, options_.tuning.p0);
+      e.ukf->Reset(e.prior_mean, PriorCov(r.emitter_id));
     }
     e.newest_fused_ns = r.stamp_ns;
   }
@@ -365,6 +383,7 @@ void FusionCore::DueBatchJobs(int64_t steady_ns, bool periodic, int64_t settle_n
     job.emitter_id = id;
     job.added.swap(e.pending);
     job.prior_mean = e.prior_mean;
+    if (options_.search.count(id)) job.prior_cov = PriorCov(id);
     if (e.ukf && e.ukf->initialized()) job.guess = e.ukf->mean();
     job.total = e.total;
     job.late = e.late;

@@ -64,6 +64,11 @@ struct FusionOptions {
   }();
   double prior_kappa_dbm = 11.5;
   double prior_alpha = 3.5;
+  /// Search areas per emitter id (the mission's planner.search, docs/estimation.md "Search
+  /// areas"): where the team was told to look. With one, the emitter's prior is centred there
+  /// with sigma_m instead of at the first measuring aircraft, and the Gaussian sum's components
+  /// are weighted by it, so that the range ring's wrong side starts as unlikely as the area says.
+  std::map<uint32_t, estimation::RssiGaussianSumUkf::Area> search;
   /// A live sample this much older than the filter's newest goes to the batch only.
   double live_reorder_s = 2.0;
   /// Backfill policy.
@@ -81,9 +86,10 @@ struct BatchJob {
   uint32_t emitter_id = 0;
   std::vector<estimation::RssiMeasurement> added;
   estimation::Vec4 prior_mean = estimation::Vec4::Zero();
-  std::optional<estimation::Vec4> guess;  ///< where to start (the live filter's mean)
-  uint64_t total = 0;                     ///< measurements of the emitter after this job
-  uint64_t late = 0;                      ///< of those, late
+  std::optional<estimation::Mat4> prior_cov;  ///< a search area's prior (else the smoother's P0)
+  std::optional<estimation::Vec4> guess;      ///< where to start (the live filter's mean)
+  uint64_t total = 0;                         ///< measurements of the emitter after this job
+  uint64_t late = 0;                          ///< of those, late
   int64_t newest_stamp_ns = 0;
 };
 
@@ -189,6 +195,8 @@ class FusionCore {
                             int64_t now_ns, const char** reject);
   /// Applies a held record (live or replayed): UKF and batch bookkeeping.
   void Apply(const io::SampleRecord& r, int64_t steady_ns);
+  /// P0, with a search area's position variance for an emitter that has one.
+  estimation::Mat4 PriorCov(uint32_t emitter) const;
   Emitter* FindOrCreateEmitter(uint32_t id);
   bool KnownVehicle(uint32_t id) const;
   template <class T>

@@ -90,6 +90,16 @@ NodeOptions ReadOptions(Service& s) {
   o.gaussian_sum.listen_radius_m = c.GetInRange<double>("listen_radius_m", 800.0, 10.0, 100e3);
   o.gaussian_sum.spacing_m = c.GetInRange<double>("gs_spacing_m", 200.0, 1.0, 100e3);
   o.gaussian_sum.max_components = c.GetInRange<int>("gs_max_components", 256, 1, 4096);
+  // The mission's search areas (the planner's `search:` list, same keys).
+  for (const Config& t : c.Sections("search")) {
+    estimation::RssiGaussianSumUkf::Area a;
+    const uint32_t id = t.Require<uint32_t>("emitter_id");
+    a.mean = Eigen::Vector2d(t.Require<double>("x_m"), t.Require<double>("y_m"));
+    a.sigma_m = t.GetInRange<double>("sigma_m", 300.0, 1.0, 1e5);
+    t.GetInRange<double>("kappa", 11.5, -200.0, 200.0);  // the planner's; fusion has prior_kappa
+    t.GetInRange<double>("alpha", 3.5, 0.5, 10.0);
+    if (!o.search.emplace(id, a).second) t.Fail("emitter_id", "listed twice");
+  }
   o.live_reorder_s = c.GetInRange<double>("live_reorder_s", 2.0, 0.0, 3600.0);
   o.link_alive_s = c.GetInRange<double>("link_alive_s", 2.0, 0.01, 600.0);
   o.gap_grace_s = c.GetInRange<double>("gap_grace_s", 0.2, 0.0, 600.0);
@@ -215,9 +225,12 @@ class FusionNode final : public Node {
     for (const auto& r : requests_out_) {
       if (request_writer_->Write(r)) {
         requests_->fetch_add(1, std::memory_order_relaxed);
-        spdlog::debug("fusion: backfill request {} to vehicle {}: {} ranges from seq {}",
-                      r.request_id(), r.vehicle_id(), r.missing().size(),
-                      r.missing().empty() ? 0 : r.missing()[0].first());
+        spdlog::debug(
+            "fusion: backfill request {} to vehicle {}: {} ranges from seq {} ({} ingest readers, "
+            "{} batch writers matched)",
+            r.request_id(), r.vehicle_id(), r.missing().size(),
+            r.missing().empty() ? 0 : r.missing()[0].first(), request_writer_->Matched(),
+            batch_reader_->Matched());
       } else {
         publish_failed_->fetch_add(1, std::memory_order_relaxed);
       }

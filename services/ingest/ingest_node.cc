@@ -108,6 +108,16 @@ class IngestNode final : public Node {
       std::lock_guard<std::mutex> lock(core_mutex_);
       s_.health().Set("journal_syncs", core_->journal().syncs());
       s_.health().Set("journal_io_errors", core_->journal().io_errors());
+      // Who this node can reach for backfill: a match lost while the other side keeps it is
+      // the stall of docs/operations.md "Rediscovery"; the gauges and the log line show it.
+      const int requesters = backfill_reader_->Matched(), answered = batch_writer_->Matched();
+      s_.health().Set("backfill_requesters_matched", requesters);
+      s_.health().Set("backfill_answer_readers_matched", answered);
+      if (requesters != requesters_matched_ || answered != answer_readers_matched_)
+        spdlog::debug("ingest: {} backfill requesters, {} answer readers matched", requesters,
+                      answered);
+      requesters_matched_ = requesters;
+      answer_readers_matched_ = answered;
     });
     // First open now, so that READY means "reading" when the device is there.
     TryOpen();
@@ -211,6 +221,7 @@ class IngestNode final : public Node {
   std::string device_;
   int baud_;
   double reopen_min_s_, reopen_max_s_, backfill_tick_s_;
+  int requesters_matched_ = -1, answer_readers_matched_ = -1;
   SystemClock wall_;
   std::unique_ptr<IngestCore> core_;
   std::unique_ptr<dds::Writer<msg::RssiMeasurement>> rssi_writer_;

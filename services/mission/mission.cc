@@ -67,6 +67,7 @@ struct Settings {
   double route_hysteresis = 0.1;
   double hop_penalty = 0.0;
   std::string log_level = "info";
+  bool fusion_search_prior = true;  ///< planner.search is fusion's prior too
 
   static Settings From(const Config& c) {
     Settings s;
@@ -86,6 +87,7 @@ struct Settings {
     s.hop_penalty = c.GetInRange<double>("hop_penalty", s.hop_penalty, 0.0, 0.99);
     s.log_level =
         c.GetChoice("log_level", s.log_level, {"trace", "debug", "info", "warn", "error"});
+    s.fusion_search_prior = c.Get<bool>("fusion_search_prior", s.fusion_search_prior);
     return s;
   }
 };
@@ -273,6 +275,11 @@ void Mission::MakeConfigs() {
   {
     YAML::Node n = CommonConfig(0, nodes_[0].ip);
     n["fusion"]["journal"] = run_ + "/fusion.journal";
+    // Where the team was told to look is the fusion center's prior too (docs/estimation.md
+    // "Search areas").
+    if (const YAML::Node search = YAML::LoadFile(f_.scenario)["planner"]["search"];
+        search && search.IsSequence() && settings_.fusion_search_prior)
+      n["fusion"]["search"] = YAML::Clone(search);
     n["linkmon"]["position"].push_back(scenario_.base.x());
     n["linkmon"]["position"].push_back(scenario_.base.y());
     n["linkmon"]["position"].push_back(scenario_.base.z());

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -304,6 +305,49 @@ TEST(FusionCore, BadSamplesAreCountedAndHeldSoTheyAreNotAskedForAgain) {
   EXPECT_EQ(c.held(), 9u);
   EXPECT_EQ(c.seqs(1)->highest(), 9u);
   EXPECT_EQ(c.missing(), 0u);
+}
+
+// A straight pass leaves the range ring's two sides equally likely (the mirror image across the
+// track fits every measurement as well): the search area decides the side (docs/estimation.md
+// "Search areas"), for the live Gaussian sum and for the batch's prior.
+TEST(FusionCore, TheSearchAreaDecidesWhichSideOfTheRangeRing) {
+  const estimation::Vec4 emitter(0.0, 500.0, models::kKappaTruth, models::kAlphaTruth);
+  const auto pass = [&](std::optional<Eigen::Vector2d> area_at) {
+    Health h;
+    FusionOptions o = Options(TempJournal());
+    if (area_at) o.search[5] = estimation::RssiGaussianSumUkf::Area{*area_at, 300.0};
+    FusionCore c(o, h);
+    std::mt19937 rng(3);
+    std::normal_distribution<double> noise(0.0, models::kSigmaDb);
+    for (uint64_t seq = 1; seq <= 200; ++seq) {  // 40 s at 5 Hz along y = 0, 10 m/s
+      const double t = static_cast<double>(seq) * 0.2;
+      const estimation::Vec3 at(-200.0 + 10.0 * t, 0.0, 100.0);
+      msg::RssiSample m;
+      m.seq(seq);
+      m.stamp_ns(kT0 + static_cast<int64_t>(t * 1e9));
+      m.emitter_id(5);
+      m.rssi_dbm(static_cast<float>(models::RssiPredict(emitter, at) + noise(rng)));
+      m.pose().x_m(at.x());
+      m.pose().y_m(at.y());
+      m.pose().z_m(at.z());
+      m.flags(0x03);
+      c.Add(1, m, Source::kLive, kT0 + 60 * kS, kS + static_cast<int64_t>(seq) * kS / 100);
+    }
+    std::vector<BatchJob> jobs;
+    c.DueBatchJobs(10 * kS, /*periodic=*/true, 0, &jobs);
+    EXPECT_EQ(jobs.size(), 1u);
+    EXPECT_EQ(jobs.empty() ? false : jobs[0].prior_cov.has_value(), area_at.has_value());
+    if (area_at && !jobs.empty() && jobs[0].prior_cov) {
+      EXPECT_DOUBLE_EQ((*jobs[0].prior_cov)(0, 0), 300.0 * 300.0);
+      EXPECT_DOUBLE_EQ(jobs[0].prior_mean[1], area_at->y());
+    }
+    return c.filter(5)->mean();
+  };
+  // The true side, and the mirror side: the estimate follows the area, 500 m from the track.
+  EXPECT_GT(pass(Eigen::Vector2d(100.0, 400.0))[1], 350.0);
+  EXPECT_LT(pass(Eigen::Vector2d(100.0, -400.0))[1], -350.0);
+  // Without an area the two sides stay equally weighted: the mixture's mean is near the track.
+  EXPECT_LT(std::abs(pass(std::nullopt)[1]), 200.0);
 }
 
 }  // namespace
