@@ -273,7 +273,9 @@ Actions GatewayCore::Tick(int64_t now_ns) {
 }
 
 std::optional<msg::VehicleState> GatewayCore::TakeState(uint32_t node_id) {
-  if (!have_position_ || position_published_) return std::nullopt;
+  // A position that arrived before the clock was valid (a restarted gateway before the first sim
+  // clock sample: stamp 0) is not published; every reader would reject it as stale.
+  if (!have_position_ || position_published_ || position_ns_ <= 0) return std::nullopt;
   position_published_ = true;
   msg::VehicleState s;
   s.vehicle_id(p_.vehicle_id);

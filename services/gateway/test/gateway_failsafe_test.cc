@@ -264,6 +264,12 @@ TEST_F(GatewayFailsafe, VehicleStateFromTelemetry) {
   core_.OnEvent(autopilot::ApHeartbeat{ApMode::kFailsafe, true}, kT0 + 2 * kTick);
   core_.OnEvent(autopilot::ApPosition{{13, -34, 100}}, kT0 + 2 * kTick);
   EXPECT_EQ(core_.TakeState(1)->mode(), msg::MODE_FAILSAFE);
+  // Telemetry while the clock is not valid yet (stamped 0 by the node) is not published: a
+  // restarted gateway used to send one VehicleState with stamp 0 that every reader rejected.
+  core_.OnEvent(autopilot::ApPosition{{14, -34, 100}}, 0);
+  EXPECT_FALSE(core_.TakeState(1));
+  core_.OnEvent(autopilot::ApPosition{{15, -34, 100}}, kT0 + 3 * kTick);
+  ASSERT_TRUE(core_.TakeState(1));
 }
 
 TEST(GatewayTimingOrder, StartUpCheckNamesTheBrokenLink) {
