@@ -1,5 +1,5 @@
 meshsense_library(util
-  SOURCES config.cc log.cc clock.cc thread.cc
+  SOURCES config.cc log.cc clock.cc thread.cc search_areas.cc
   PUBLIC_DEPS yaml-cpp spdlog::spdlog Threads::Threads)
 
 meshsense_test(util_test

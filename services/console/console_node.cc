@@ -4,6 +4,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/util/search_areas.h"
 #include "common/util/thread.h"
 #include "services/console/assets.h"
 
@@ -28,12 +29,12 @@ ConsoleOptions OptionsFrom(const Config& c) {
     if (b.size() != 3) c.Fail("base", "expected [x_m, y_m, z_m]");
     o.base = std::array<double, 3>{b[0], b[1], b[2]};
   }
-  for (const auto& p : c.Sections("search")) {
+  for (const SearchArea& a : ReadSearchAreas(c)) {
     SearchPrior sp;
-    sp.emitter_id = p.Require<uint32_t>("emitter_id");
-    sp.x_m = p.Require<double>("x_m");
-    sp.y_m = p.Require<double>("y_m");
-    sp.sigma_m = p.GetInRange<double>("sigma_m", 300.0, 1.0, 1e5);
+    sp.emitter_id = a.emitter_id;
+    sp.x_m = a.x_m;
+    sp.y_m = a.y_m;
+    sp.sigma_m = a.sigma_m;
     o.priors.push_back(sp);
   }
   return o;

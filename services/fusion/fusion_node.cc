@@ -11,6 +11,7 @@
 #include "common/dds/loop.h"
 #include "common/service/journal_config.h"
 #include "common/service/service.h"
+#include "common/util/search_areas.h"
 #include "services/fusion/batch_worker.h"
 #include "services/fusion/fusion_core.h"
 
@@ -90,16 +91,10 @@ NodeOptions ReadOptions(Service& s) {
   o.gaussian_sum.listen_radius_m = c.GetInRange<double>("listen_radius_m", 800.0, 10.0, 100e3);
   o.gaussian_sum.spacing_m = c.GetInRange<double>("gs_spacing_m", 200.0, 1.0, 100e3);
   o.gaussian_sum.max_components = c.GetInRange<int>("gs_max_components", 256, 1, 4096);
-  // The mission's search areas (the planner's `search:` list, same keys).
-  for (const Config& t : c.Sections("search")) {
-    estimation::RssiGaussianSumUkf::Area a;
-    const uint32_t id = t.Require<uint32_t>("emitter_id");
-    a.mean = Eigen::Vector2d(t.Require<double>("x_m"), t.Require<double>("y_m"));
-    a.sigma_m = t.GetInRange<double>("sigma_m", 300.0, 1.0, 1e5);
-    t.GetInRange<double>("kappa", 11.5, -200.0, 200.0);  // the planner's; fusion has prior_kappa
-    t.GetInRange<double>("alpha", 3.5, 0.5, 10.0);
-    if (!o.search.emplace(id, a).second) t.Fail("emitter_id", "listed twice");
-  }
+  // The mission's search areas (the planner's `search:` list; kappa and alpha there are the
+  // planner's, fusion has prior_kappa_dbm and prior_alpha).
+  for (const SearchArea& a : ReadSearchAreas(c))
+    o.search[a.emitter_id] = {Eigen::Vector2d(a.x_m, a.y_m), a.sigma_m};
   o.live_reorder_s = c.GetInRange<double>("live_reorder_s", 2.0, 0.0, 3600.0);
   o.link_alive_s = c.GetInRange<double>("link_alive_s", 2.0, 0.01, 600.0);
   o.gap_grace_s = c.GetInRange<double>("gap_grace_s", 0.2, 0.0, 600.0);

@@ -1,5 +1,7 @@
 #include "common/util/config.h"
 
+#include "common/util/search_areas.h"
+
 #include <gtest/gtest.h>
 
 namespace meshsense {
@@ -90,6 +92,39 @@ TEST(Config, NonFiniteNumbersAreRejected) {
   auto c = Config::FromString("x: .nan\ny: .inf\n", "n.yaml");
   EXPECT_NE(ErrorOf([&] { c.Get<double>("x", 0); }).find("finite"), std::string::npos);
   EXPECT_NE(ErrorOf([&] { c.Get<double>("y", 0); }).find("finite"), std::string::npos);
+}
+
+TEST(SearchAreas, OneReaderOfTheSearchListForEveryService) {
+  auto c = Config::FromString(
+      "search:\n  - {emitter_id: 1, x_m: 850, y_m: 500, sigma_m: 250}\n"
+      "  - {emitter_id: 2, x_m: -200, y_m: 950, kappa: 10.6, alpha: 3.4}\n",
+      "s.yaml");
+  const auto a = ReadSearchAreas(c);
+  ASSERT_EQ(a.size(), 2u);
+  EXPECT_EQ(a[0].emitter_id, 1u);
+  EXPECT_DOUBLE_EQ(a[0].x_m, 850);
+  EXPECT_DOUBLE_EQ(a[0].sigma_m, 250);
+  EXPECT_DOUBLE_EQ(a[0].kappa, 11.5);  // defaults
+  EXPECT_DOUBLE_EQ(a[1].sigma_m, 300);
+  EXPECT_DOUBLE_EQ(a[1].alpha, 3.4);
+  EXPECT_NO_THROW(c.Finish()) << "every key read";
+  EXPECT_TRUE(ReadSearchAreas(Config::FromString("a: 1\n", "n.yaml")).empty());
+  EXPECT_NE(ErrorOf([] {
+              ReadSearchAreas(Config::FromString(
+                  "search:\n  - {emitter_id: 1, x_m: 0, y_m: 0}\n  - {emitter_id: 1, x_m: 5, "
+                  "y_m: 5}\n",
+                  "d.yaml"));
+            }).find("listed twice"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] {
+              ReadSearchAreas(Config::FromString(
+                  "search:\n  - {emitter_id: 1, x_m: 0, y_m: 0, sigma_m: 0}\n", "r.yaml"));
+            }).find("sigma_m"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] {
+              ReadSearchAreas(Config::FromString("search:\n  - {x_m: 0, y_m: 0}\n", "m.yaml"));
+            }).find("emitter_id"),
+            std::string::npos);
 }
 
 }  // namespace
