@@ -23,6 +23,7 @@ MESHSENSE_PACKAGES=(
   cyclonedds-dev cyclonedds-tools                    # an outside DDS implementation and its idlc (DDS interop tests)
   libzstd-dev                                        # MCAP chunk compression (meshsense-record)
   libgeographiclib-dev                               # WGS-84 geodesy of the local frame (common/protocol)
+  podman runc podman-compose                         # the container soak and compose deployment (docs/containers.md)
 )
 
 log() { echo "[meshsense] $*" >&2; }

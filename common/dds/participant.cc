@@ -1,5 +1,9 @@
 #include "common/dds/participant.h"
 
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <net/if.h>
+#include <netinet/in.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -7,6 +11,7 @@
 #include <random>
 #include <set>
 #include <stdexcept>
+#include <thread>
 
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
@@ -255,8 +260,48 @@ uint32_t Participant::WriterNode(const eprosima::fastrtps::rtps::GUID_t& writer,
   return it == discovery_->writer_node.end() ? kNoNode : it->second;
 }
 
+std::vector<std::string> InterfacesNotUp(const std::vector<std::string>& addresses) {
+  std::set<std::string> up;
+  struct ifaddrs* list = nullptr;
+  if (getifaddrs(&list) == 0) {
+    for (auto* i = list; i; i = i->ifa_next) {
+      if (!i->ifa_addr || i->ifa_addr->sa_family != AF_INET) continue;
+      if (!(i->ifa_flags & IFF_UP) || !(i->ifa_flags & IFF_RUNNING)) continue;
+      char buf[INET_ADDRSTRLEN] = {};
+      const auto* in = reinterpret_cast<const sockaddr_in*>(i->ifa_addr);
+      if (inet_ntop(AF_INET, &in->sin_addr, buf, sizeof buf)) up.insert(buf);
+    }
+    freeifaddrs(list);
+  }
+  std::vector<std::string> missing;
+  for (const auto& a : addresses)
+    if (!up.count(a)) missing.push_back(a);
+  return missing;
+}
+
 Participant::Participant(const DdsOptions& options)
     : options_(options), discovery_(std::make_unique<Discovery>()) {
+  // Fast DDS drops a whitelisted interface that is down when the participant is created and never
+  // takes it back ("All whitelist interfaces were filtered out"): a service started while its
+  // radio link is down would stay deaf and mute for its whole life. So wait for the interfaces a
+  // little, then fail: the service exits and its supervisor (systemd, meshsense-mission) starts
+  // it again with backoff (docs/operations.md, "Started while the link was down").
+  if (!options_.interfaces.empty()) {
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(options_.interface_wait_s);
+    auto missing = InterfacesNotUp(options_.interfaces);
+    while (!missing.empty() && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));  // polling the interface state
+      missing = InterfacesNotUp(options_.interfaces);
+    }
+    if (!missing.empty()) {
+      std::string list;
+      for (const auto& m : missing) list += (list.empty() ? "" : ", ") + m;
+      throw std::runtime_error("DDS interface address " + list +
+                               " is not on an interface that is up (waited " +
+                               std::to_string(options_.interface_wait_s) + " s)");
+    }
+  }
   auto qos = MakeParticipantQos(options_);
   // The listener only hears discovery (no status): readers' and writers' events stay theirs.
   participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(

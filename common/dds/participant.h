@@ -43,6 +43,8 @@ struct DdsOptions {
   bool udp = true;
   /// Replace the profile's UDP interfaces (whitelist and metatraffic locators); empty: keep.
   std::vector<std::string> interfaces;
+  /// How long a participant waits for its `interfaces` to be up before the constructor throws.
+  double interface_wait_s = 5.0;
   /// Initial unicast discovery peers, "a.b.c.d" or "a.b.c.d:port"; empty: keep the profile's.
   std::vector<std::string> peers;
   /// "a.b.c.d:port" of a Fast DDS Discovery Server (server id 0) to be a client of; empty: none.
@@ -63,6 +65,8 @@ struct DdsOptions {
 /// The QoS file: $MESHSENSE_QOS_FILE, else installed share/meshsense/qos/meshsense.xml, else the
 /// source tree's deploy/qos/meshsense.xml.
 std::string DefaultProfilesFile();
+/// Those of `addresses` (IPv4) that are not on a network interface that is up and running.
+std::vector<std::string> InterfacesNotUp(const std::vector<std::string>& addresses);
 
 /// Loads a Fast DDS XML profiles file once per process; throws std::runtime_error when it fails.
 void LoadProfiles(const std::string& file);

@@ -52,6 +52,7 @@ const char* const kRouterSysctls[] = {
 Mesh::Mesh(Mesh&& o) noexcept
     : nodes_(std::move(o.nodes_)),
       routes_(std::move(o.routes_)),
+      down_(std::move(o.down_)),
       sent_total_(std::move(o.sent_total_)),
       received_total_(std::move(o.received_total_)),
       bridge_ns_(std::move(o.bridge_ns_)),
@@ -64,6 +65,7 @@ Mesh& Mesh::operator=(Mesh&& o) noexcept {
     Destroy();
     nodes_ = std::move(o.nodes_);
     routes_ = std::move(o.routes_);
+    down_ = std::move(o.down_);
     sent_total_ = std::move(o.sent_total_);
     received_total_ = std::move(o.received_total_);
     bridge_ns_ = std::move(o.bridge_ns_);
@@ -240,7 +242,7 @@ Mesh::Traffic Mesh::SetLinkDrops(const std::map<std::pair<uint32_t, uint32_t>, d
 
 void Mesh::SetRoutes(const std::map<uint32_t, std::map<uint32_t, uint32_t>>& next_hop) {
   for (const auto& n : nodes_) {
-    if (n.node_id == kSimNode) continue;
+    if (n.node_id == kSimNode || down_[n.node_id]) continue;
     std::map<uint32_t, uint32_t> want;
     if (auto it = next_hop.find(n.node_id); it != next_hop.end())
       for (const auto& [dst, via] : it->second)
@@ -268,6 +270,13 @@ void Mesh::Cut(uint32_t id) {
       if (f.node_id != kSimNode && (f.node_id == id || to.node_id == id)) from[f.node_id] = 1.0;
     WriteRules(to, from, nullptr);
   }
+}
+
+void Mesh::SetLinkUp(uint32_t id, bool up) {
+  RunChecked({"ip", "-n", node(id).ns, "link", "set", "dev", "eth0", up ? "up" : "down"});
+  down_[id] = !up;
+  // Down, the kernel removed the node's routes through eth0; up, SetRoutes writes them all again.
+  routes_[id].clear();
 }
 
 Mesh::Counts Mesh::Count(uint32_t from, uint32_t to) const {

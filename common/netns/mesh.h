@@ -66,6 +66,10 @@ class Mesh {
   /// Cuts a node off completely (it receives nothing, so it relays nothing, and nothing it sends
   /// arrives) until the next SetLinkDrops.
   void Cut(uint32_t node_id);
+  /// Takes a node's interface down (a network disconnect: its sockets see the network gone, the
+  /// kernel drops its routes) or back up (its routes are installed again by the next SetRoutes).
+  /// Traffic from the simulator is cut too while it is down.
+  void SetLinkUp(uint32_t node_id, bool up);
   /// Packets `to` accepted / dropped from its neighbour `from` since the rules were last written.
   Counts Count(uint32_t from, uint32_t to) const;
 
@@ -85,6 +89,7 @@ class Mesh {
   std::vector<MeshNode> nodes_;
   /// Installed routes per node (destination -> next hop), and the end-to-end counters last read.
   std::map<uint32_t, std::map<uint32_t, uint32_t>> routes_;
+  std::map<uint32_t, bool> down_;  ///< nodes whose interface SetLinkUp took down
   std::map<std::pair<uint32_t, uint32_t>, uint64_t> sent_total_, received_total_;
   std::string bridge_ns_;
   bool owned_ = false;

@@ -29,6 +29,7 @@
 #include "common/netns/mesh.h"
 #include "common/service/notify_listener.h"
 #include "common/util/clock.h"
+#include "containers.h"
 #include "observer.h"
 #include "report.h"
 #include "services/console/console_core.h"
@@ -121,6 +122,10 @@ class Mission {
   void EndPartitionIfDue();
   void PrepareConsole();
   void StartConsole();
+  void EndPartition(bool flight_over = false);
+  void WatchRecovery(size_t entry, const std::string& kind, uint32_t node,
+                     const std::string& service);
+  void CheckRecoveries();
 
   MissionFlags f_;
   Settings settings_;
@@ -132,6 +137,7 @@ class Mission {
   std::map<uint32_t, NodeInfo> nodes_;  // 0 = ground, aircraft ids
   NodeInfo sim_node_;
   std::unique_ptr<Supervisor> sup_;
+  std::unique_ptr<Containers> containers_;  // --containers: every process in its own container
   std::map<std::string, std::unique_ptr<NotifyListener>> notify_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<Observer> obs_;
@@ -147,7 +153,19 @@ class Mission {
   int kills_ = 0;
   std::vector<json> fault_log_;
   uint32_t partitioned_ = 0;
+  bool disconnected_ = false;  // the partition is a network disconnect (interface down)
   int64_t partition_end_ns_ = 0;
+  // Faults whose recovery is awaited: a killed service's next instance reporting health, or a
+  // cut-off aircraft's measurements reaching fusion again after its links are back.
+  struct Pending {
+    size_t entry;
+    std::string kind;
+    uint32_t node;
+    std::string service;
+    uint64_t baseline;
+    int64_t since_ns;
+  };
+  std::vector<Pending> pending_;
   int failsafe_before_ = 0;
   double started_wall_ = 0;
 };
@@ -177,6 +195,17 @@ void Mission::Prepare() {
 
   std::vector<uint32_t> ids = {0};
   for (const auto& a : scenario_.aircraft) ids.push_back(a.id);
+  if (!f_.containers.empty()) {
+    if (f_.mesh != "netns")
+      throw ConfigError(
+          "--containers needs --mesh netns (each container joins its node's "
+          "network namespace)");
+    const std::string why = Containers::Unusable(f_.containers);
+    if (!why.empty()) throw std::runtime_error("--containers: " + why);
+    Containers::RemoveStale();
+    containers_ = std::make_unique<Containers>(f_.containers, "ms" + std::to_string(getpid()),
+                                               out_ + "/containers.conf");
+  }
   PrepareConsole();  // its listening socket in the host's namespace, before the launcher leaves it
   if (f_.mesh == "netns") {
     if (geteuid() != 0)
@@ -365,11 +394,24 @@ void Mission::Start(const std::string& name, std::vector<std::string> argv, uint
   auto listener = std::make_unique<NotifyListener>(run_ + "/notify-" + name + ".sock");
   ProcessSpec spec;
   spec.name = name;
-  auto prefix = Prefix(node_id);
-  spec.argv = prefix;
+  if (containers_) {
+    // The image's programs and QoS file; the output directory (configs, journals, run directory,
+    // PKI, the notify sockets) and the scenario at the same paths as here (docs/containers.md).
+    ContainerRun c;
+    c.name = containers_->tag() + "-" + name;
+    c.netns = "/run/netns/" + mesh_->node(node_id == kSimNodeId ? netns::kSimNode : node_id).ns;
+    c.mounts = {out_};
+    c.read_only = {fs::absolute(f_.scenario).string()};
+    c.env = {{"NOTIFY_SOCKET", listener->path()},
+             {"MESHSENSE_QOS_FILE", "/usr/local/share/meshsense/qos/meshsense.xml"}};
+    spec.argv = containers_->RunPrefix(c);
+    argv[0] = "/usr/local/bin/" + fs::path(argv[0]).filename().string();
+  } else {
+    spec.argv = Prefix(node_id);
+    spec.env["NOTIFY_SOCKET"] = listener->path();
+    spec.env["MESHSENSE_QOS_FILE"] = dds::DefaultProfilesFile();
+  }
   spec.argv.insert(spec.argv.end(), argv.begin(), argv.end());
-  spec.env["NOTIFY_SOCKET"] = listener->path();
-  spec.env["MESHSENSE_QOS_FILE"] = dds::DefaultProfilesFile();
   sup_->Start(spec);
   if (wait_ready && !listener->WaitFor("READY=1", settings_.startup_timeout_s))
     throw std::runtime_error(name + " did not report READY within " +
@@ -633,6 +675,7 @@ int Mission::Run() {
     }
     if (f_.soak) {
       EndPartitionIfDue();
+      CheckRecoveries();
       const double t = static_cast<double>(now - start_ns_) * 1e-9;
       if (!f_.faults.empty() && t >= next_fault_sim) {
         InjectFault(rng);
@@ -646,7 +689,7 @@ int Mission::Run() {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));  // the launcher's polling period
   }
   // Drain: the aircraft are back in range (links perfect), receivers are off; backfill completes.
-  partitioned_ = 0;
+  if (partitioned_ != 0) EndPartition(/*flight_over=*/true);
   UpdateMesh(true);
   const double drain_start = MonotonicS();
   if (!g_interrupted.load()) {
@@ -671,6 +714,23 @@ int Mission::Run() {
   const int killed = sup_->StopAll(5.0);
   console_forward_.reset();
   if (killed > 0) spdlog::warn("{} processes had to be killed", killed);
+  if (containers_) {
+    // Every container should be gone with its client (--rm); what is left is reported, then
+    // removed.
+    const auto left = containers_->Left();
+    containers_->RemoveAll();
+    for (const char* file : {"/report.json", "/soak.json"}) {
+      std::ifstream in(out_ + file);
+      if (!in) continue;
+      json j = json::parse(in, nullptr, false);
+      if (j.is_discarded()) continue;
+      j["containers"] = {{"engine", "podman"},
+                         {"image", containers_->image()},
+                         {"started", sup_->started() + sup_->restarts()},
+                         {"left_after_stop", left.size()}};
+      std::ofstream(out_ + file) << j.dump(2) << "\n";
+    }
+  }
   obs_.reset();
   participant_.reset();
   std::fprintf(
@@ -700,11 +760,69 @@ void Mission::StartConsole() {
 
 void Mission::EndPartitionIfDue() {
   if (partitioned_ != 0 && obs_->sim_now_ns() >= partition_end_ns_) {
-    fault_log_.push_back({{"t", static_cast<double>(obs_->sim_now_ns() - start_ns_) * 1e-9},
-                          {"fault", "partition_end"},
-                          {"node", partitioned_}});
-    partitioned_ = 0;
+    EndPartition();
     UpdateMesh(false);
+  }
+}
+
+void Mission::EndPartition(bool flight_over) {
+  fault_log_.push_back({{"t", static_cast<double>(obs_->sim_now_ns() - start_ns_) * 1e-9},
+                        {"fault", disconnected_ ? "disconnect_end" : "partition_end"},
+                        {"node", partitioned_}});
+  if (disconnected_) {
+    try {
+      mesh_->SetLinkUp(partitioned_, true);
+    } catch (const std::exception& e) {
+      spdlog::error("reconnecting node {} failed: {}", partitioned_, e.what());
+    }
+  }
+  // Recovered when fusion holds more of the aircraft's measurements than now (live or
+  // backfilled: its data flows again); at the end of the flight the receivers are off and the
+  // drain restores every link, so there is nothing to see.
+  for (auto it = pending_.begin(); it != pending_.end();)
+    if (flight_over && it->node == partitioned_ && it->service.empty()) {
+      fault_log_[it->entry]["recovered_s"] = nullptr;
+      fault_log_[it->entry]["recovery"] = "the flight ended first";
+      it = pending_.erase(it);
+    } else {
+      ++it;
+    }
+  for (auto& p : pending_)
+    if (p.node == partitioned_ && p.service.empty()) {
+      p.since_ns = obs_->sim_now_ns();
+      const auto d = obs_->Deliveries();
+      auto it = d.find(p.node);
+      p.baseline = it == d.end() ? 0 : it->second.held;
+    }
+  partitioned_ = 0;
+  disconnected_ = false;
+}
+
+void Mission::WatchRecovery(size_t entry, const std::string& kind, uint32_t node,
+                            const std::string& service) {
+  uint64_t base = service.empty() ? 0 : obs_->Instances(node, service);
+  pending_.push_back({entry, kind, node, service, base, service.empty() ? 0 : obs_->sim_now_ns()});
+}
+
+void Mission::CheckRecoveries() {
+  const int64_t now = obs_->sim_now_ns();
+  std::map<uint32_t, DeliverySample> d;
+  bool have_d = false;
+  for (auto it = pending_.begin(); it != pending_.end();) {
+    bool done = false;
+    if (!it->service.empty()) {
+      done = obs_->Instances(it->node, it->service) > it->baseline;
+    } else if (it->since_ns > 0) {  // the partition or disconnect has ended
+      if (!have_d) d = obs_->Deliveries(), have_d = true;
+      auto x = d.find(it->node);
+      done = x != d.end() && x->second.held > it->baseline;
+    }
+    if (done) {
+      fault_log_[it->entry]["recovered_s"] = static_cast<double>(now - it->since_ns) * 1e-9;
+      it = pending_.erase(it);
+    } else {
+      ++it;
+    }
   }
 }
 
@@ -713,10 +831,16 @@ void Mission::InjectFault(std::mt19937_64& rng) {
   // The kinds that apply now: a partition needs the emulated mesh and none already on; there is
   // no Discovery Server to kill (discovery is by unicast initial peers), so `discovery` never
   // applies and is reported as skipped.
+  // A disconnect takes an aircraft whose autopilot is not on the network (the sim's UDP
+  // autopilot is physics, not radio, and would be cut with it).
+  std::vector<uint32_t> wired;
+  for (const auto& a : scenario_.aircraft)
+    if (a.autopilot != "udp") wired.push_back(a.id);
   std::vector<std::string> kinds;
   for (const auto& k : f_.faults) {
     if (k == "kill") kinds.push_back(k);
     if (k == "partition" && mesh_ && partitioned_ == 0) kinds.push_back(k);
+    if (k == "disconnect" && mesh_ && partitioned_ == 0 && !wired.empty()) kinds.push_back(k);
   }
   if (kinds.empty()) return;
   const std::string kind = kinds[std::uniform_int_distribution<size_t>(0, kinds.size() - 1)(rng)];
@@ -740,18 +864,41 @@ void Mission::InjectFault(std::mt19937_64& rng) {
       sup_->HoldRestart(victim, hold_wall_s);
       entry["held_down_s"] = 15.0;
     }
-    sup_->Kill(victim, SIGKILL);
+    if (containers_) {
+      // A container kill: the engine SIGKILLs the service; its client exits and the supervisor
+      // starts a new container, as an engine's restart policy would.
+      entry["container"] = containers_->tag() + "-" + victim;
+      containers_->Kill(entry["container"]);
+    } else {
+      sup_->Kill(victim, SIGKILL);
+    }
     ++kills_;
     entry["process"] = victim;
+    // "<node>-<service>": ground-fusion, aircraft-2-planner.
+    const size_t dash = victim.rfind('-');
+    const std::string node_part = victim.substr(0, dash);
+    const uint32_t node =
+        node_part == "ground" ? 0u : static_cast<uint32_t>(std::stoul(node_part.substr(9)));
+    WatchRecovery(fault_log_.size(), kind, node, victim.substr(dash + 1));
   } else {
     std::vector<uint32_t> ids;
     for (const auto& a : scenario_.aircraft) ids.push_back(a.id);
+    if (kind == "disconnect") ids = wired;
     partitioned_ = ids[std::uniform_int_distribution<size_t>(0, ids.size() - 1)(rng)];
     const double len = std::uniform_real_distribution<double>(20.0, 40.0)(rng);
     partition_end_ns_ = obs_->sim_now_ns() + static_cast<int64_t>(len * 1e9);
+    if (kind == "disconnect") {
+      disconnected_ = true;
+      try {
+        mesh_->SetLinkUp(partitioned_, false);
+      } catch (const std::exception& e) {
+        spdlog::error("disconnecting node {} failed: {}", partitioned_, e.what());
+      }
+    }
     UpdateMesh(false);
     entry["node"] = partitioned_;
     entry["duration_s"] = len;
+    WatchRecovery(fault_log_.size(), kind, partitioned_, "");
   }
   ++faults_injected_;
   fault_log_.push_back(entry);
@@ -779,7 +926,7 @@ void Mission::WriteReport(const std::string& outcome) {
     return obs_->CounterTotal(n, svc, c);
   };
   for (const auto& f : fault_log_)
-    if (f.value("fault", "") == "partition")
+    if (f.value("fault", "") == "partition" || f.value("fault", "") == "disconnect")
       in.partitions.emplace_back(f["t"].get<double>(),
                                  f["t"].get<double>() + f["duration_s"].get<double>());
   json report = BuildReport(in);
@@ -803,9 +950,28 @@ void Mission::WriteReport(const std::string& outcome) {
     for (const auto& k : f_.faults)
       if (k == "discovery")
         skipped[k] = "no Discovery Server to kill: discovery is by unicast initial peers";
-      else if (k == "partition" && !mesh_)
+      else if ((k == "partition" || k == "disconnect") && !mesh_)
         skipped[k] = "no emulated mesh (--mesh ideal)";
     soak["faults_not_applicable"] = skipped;
+    // Recovery (docs/mission.md, "Soak"): a killed service's next instance reporting health; a
+    // partitioned or disconnected aircraft's measurements reaching fusion again after its links are
+    // back.
+    int recovered = 0, unrecovered = 0;
+    double worst = 0;
+    for (const auto& f : fault_log_) {
+      const std::string k = f.value("fault", "");
+      if (k != "kill" && k != "partition" && k != "disconnect") continue;
+      if (f.contains("recovery")) continue;  // the flight ended before it could recover
+      if (f.contains("recovered_s")) {
+        ++recovered;
+        worst = std::max(worst, f["recovered_s"].get<double>());
+      } else {
+        ++unrecovered;
+      }
+    }
+    soak["faults_recovered"] = recovered;
+    soak["faults_unrecovered"] = unrecovered;
+    soak["recovery_s_max"] = worst;
     std::ofstream(out_ + "/soak.json") << soak.dump(2) << "\n";
   }
   // Debian's interpreter, which sees Debian's matplotlib (a pyenv or venv python3 on PATH may not).

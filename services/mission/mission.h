@@ -20,7 +20,7 @@ struct MissionFlags {
   // soak
   bool soak = false;
   double duration_s = 0;              ///< sim seconds (soak: required; run: the scenario's)
-  std::vector<std::string> faults;    ///< kill, partition, discovery
+  std::vector<std::string> faults;    ///< kill, partition, disconnect, discovery
   std::string security = "scenario";  ///< on | off | scenario (the scenario's mission.security)
   bool keep_namespaces = false;
   /// --console [ADDR]: run meshsense-console on the ground node, reachable at ADDR on this
@@ -28,6 +28,9 @@ struct MissionFlags {
   std::string console;
   /// meshsense-record on the ground node writes every topic to <out>/mission.mcap (run only).
   bool record = false;
+  /// --containers IMAGE: every process in a podman container of its own (docs/containers.md);
+  /// empty: plain processes in the nodes' namespaces.
+  std::string containers;
 };
 
 /// Runs a mission; returns the process exit code. Errors before the mission starts throw.

@@ -38,6 +38,9 @@ int main(int argc, char** argv) {
                   "run the ground-station console (meshsense-console) and serve it on ADDR of this "
                   "machine (default 127.0.0.1:8080)")
         ->expected(0, 1);
+    c->add_option("--containers", f.containers,
+                  "run every process in a podman container of its own from IMAGE (a local image: "
+                  "deploy/containers/make-image); needs --mesh netns");
   };
   auto* r = app.add_subcommand("run", "run one mission and write report.json and pictures");
   common(r, run);
@@ -50,7 +53,7 @@ int main(int argc, char** argv) {
   s->add_option("--duration", soak.duration_s, "sim seconds")
       ->required()
       ->check(CLI::Range(10.0, 1e6));
-  s->add_option("--faults", faults, "comma-separated: kill, partition, discovery");
+  s->add_option("--faults", faults, "comma-separated: kill, partition, disconnect, discovery");
   CLI11_PARSE(app, argc, argv);
   MissionFlags f = r->parsed() ? run : soak;
   if ((r->parsed() ? r : s)->count("--console") > 0 && f.console.empty())
@@ -61,9 +64,9 @@ int main(int argc, char** argv) {
     std::string x;
     while (std::getline(ss, x, ',')) {
       if (x.empty()) continue;
-      if (x != "kill" && x != "partition" && x != "discovery") {
+      if (x != "kill" && x != "partition" && x != "disconnect" && x != "discovery") {
         std::cerr << "meshsense-mission: unknown fault '" << x
-                  << "' (kill, partition, discovery)\n";
+                  << "' (kill, partition, disconnect, discovery)\n";
         return 2;
       }
       f.faults.push_back(x);

@@ -217,6 +217,12 @@ std::map<uint32_t, Eigen::Vector3d> Observer::LatestPositions() const {
   return out;
 }
 
+uint32_t Observer::Instances(uint32_t node, const std::string& service) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = instance_.find({node, service});
+  return it == instance_.end() ? 0 : it->second.count;
+}
+
 uint64_t Observer::Counter(uint32_t node, const std::string& service,
                            const std::string& name) const {
   std::lock_guard<std::mutex> lock(mutex_);

@@ -90,6 +90,8 @@ class Observer {
   /// Counter value of the service's current process (0 if absent): for gauges and for counters
   /// a restart does not reset.
   uint64_t Counter(uint32_t node, const std::string& service, const std::string& name) const;
+  /// How many process instances of the service have reported health so far (a restart adds one).
+  uint32_t Instances(uint32_t node, const std::string& service) const;
   /// Sum over every process the service has had (a counter that starts at 0 in each process).
   uint64_t CounterTotal(uint32_t node, const std::string& service, const std::string& name) const;
 

@@ -11,3 +11,17 @@ add_test(NAME soak.mission_with_faults_2_hours
           ${PROJECT_SOURCE_DIR} 7200)
 set_tests_properties(soak.mission_with_faults_2_hours PROPERTIES
   LABELS "soak;long_soak" TIMEOUT 9000 SKIP_RETURN_CODE 77)
+
+# The same soak with every process in a podman container of its own (issue 14, docs/containers.md):
+# container kills and network disconnects; a short one in ./deploy/test, 30 minutes with --soak.
+# Skipped, saying why, where podman cannot run containers.
+add_test(NAME container.soak_3_aircraft
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.py ${MESHSENSE_BIN_DIR}
+          ${PROJECT_SOURCE_DIR} 300 --containers ${PROJECT_BINARY_DIR} --speed 2)
+set_tests_properties(container.soak_3_aircraft PROPERTIES
+  LABELS "soak;container" TIMEOUT 1200 SKIP_RETURN_CODE 77 RESOURCE_LOCK podman)
+add_test(NAME container.soak_30_minutes
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.py ${MESHSENSE_BIN_DIR}
+          ${PROJECT_SOURCE_DIR} 1800 --containers ${PROJECT_BINARY_DIR})
+set_tests_properties(container.soak_30_minutes PROPERTIES
+  LABELS "soak;container;long_soak" TIMEOUT 3600 SKIP_RETURN_CODE 77 RESOURCE_LOCK podman)

@@ -1,19 +1,47 @@
 #!/usr/bin/python3
 """Soak with faults (issue 8): meshsense-mission soak over the emulated mesh, then every requirement
-checked on soak.json and on the machine. Usage: soak_test.py BIN_DIR SOURCE_DIR DURATION_S"""
+checked on soak.json and on the machine.
+Usage: soak_test.py BIN_DIR SOURCE_DIR DURATION_S [--containers BUILD_DIR] [--speed X]
+--containers: every process in a podman container of its own (docs/containers.md), from an image
+made of BUILD_DIR by deploy/containers/make-image; faults are container kills and network
+disconnects; skipped (exit 77) with the reason when podman cannot run containers here."""
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
 
 bin_dir, src, duration = sys.argv[1], sys.argv[2], float(sys.argv[3])
+opts = dict(zip(sys.argv[4::2], sys.argv[5::2]))
+containers = "--containers" in opts
+speed = opts.get("--speed", "1")
 if os.geteuid() != 0 or subprocess.run(["ip", "netns", "list"], capture_output=True).returncode:
     print("SKIP: the soak needs root and ip netns (network namespaces)")
     sys.exit(77)
+image = "localhost/meshsense:soak-test"
+podman = ["podman", "--runtime", "runc", "--events-backend", "file"]
+if containers:
+    if not shutil.which("podman") or not shutil.which("runc"):
+        print("SKIP: podman or runc is not installed (./deploy/test installs both)")
+        sys.exit(77)
+    probe = subprocess.run(podman + ["info", "--format", "{{.Host.OCIRuntime.Name}}"],
+                           capture_output=True, text=True)
+    if probe.returncode != 0:
+        print(f"SKIP: podman cannot run here: {probe.stderr.strip()[-500:]}")
+        sys.exit(77)
+    mk = subprocess.run([f"{src}/deploy/containers/make-image", opts["--containers"], image],
+                        capture_output=True, text=True)
+    print(mk.stdout + mk.stderr, flush=True)
+    if mk.returncode != 0:
+        print("FAIL: the image could not be built")
+        sys.exit(1)
 out = tempfile.mkdtemp(prefix="meshsense-soak-") + "/soak"
+faults = "kill,disconnect" if containers else "kill,partition,discovery"
 cmd = [f"{bin_dir}/meshsense-mission", "soak", f"{src}/deploy/scenarios/default.yaml", "--out", out,
-       "--duration", str(int(duration)), "--faults", "kill,partition,discovery", "--seed", "1"]
+       "--duration", str(int(duration)), "--faults", faults, "--seed", "1", "--speed", speed]
+if containers:
+    cmd += ["--containers", image]
 print(" ".join(cmd), flush=True)
 p = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
 err = p.communicate(timeout=duration * 2 + 600)[1]
@@ -55,12 +83,27 @@ if duration >= 3600:
               f"fusion {node} batch solve time flat: median {f['first_quarter_median_ms']:.2f} ms "
               f"in the first quarter, {f['last_quarter_median_ms']:.2f} ms in the last")
     check(len(s["fusion_solve"]) > 0, "fusion reported its batch solve times")
+# Every fault recovered: a killed service's next instance reported health, a cut-off aircraft's
+# measurements reached fusion again after its links came back (soak.json faults[].recovered_s).
+check(s["faults_unrecovered"] == 0, f"faults recovered {s['faults_recovered']}, unrecovered {s['faults_unrecovered']} "
+      f"(slowest {s['recovery_s_max']:.1f} s)")
+kinds = [f["fault"] for f in s["faults"]]
+if containers:
+    check("kill" in kinds and "disconnect" in kinds, f"container kills and network disconnects injected ({kinds})")
+    check(all(f.get("container") for f in s["faults"] if f["fault"] == "kill"), "every kill was a container kill")
+    c = s.get("containers", {})
+    check(c.get("started", 0) >= 15 and c.get("left_after_stop", 1) == 0,
+          f"containers: {c.get('started')} started, {c.get('left_after_stop')} left after the stop")
+    left = subprocess.run(podman + ["ps", "-a", "--filter", "label=meshsense.run", "--format", "{{.Names}}"],
+                          capture_output=True, text=True).stdout.split()
+    check(not left, f"no container left behind ({left})")
 # No leaked processes or namespaces.
 left = subprocess.run(["pgrep", "-f", out], capture_output=True, text=True).stdout.split()
 check(not left, f"no process of the soak left running ({left})")
 ns = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
 check(f"ms{p.pid}-" not in ns, "the soak's network namespaces are removed")
-print(json.dumps({k: s[k] for k in ("duration_s", "faults_injected", "restarts", "measurements",
+print(json.dumps({k: s.get(k) for k in ("duration_s", "faults_injected", "faults_recovered",
+                                     "recovery_s_max", "containers", "restarts", "measurements",
                                      "max_estimate_gap_s", "failsafe_engagements", "rejected_inputs",
                                      "memory_slope_mb_per_h_max", "fusion_solve")}))
 sys.exit(1 if failures else 0)

@@ -110,5 +110,27 @@ TEST(QosProfiles, ConfiguredInterfacesReplaceLoopback) {
   EXPECT_TRUE(b.metatrafficMulticastLocatorList.empty());
 }
 
+// A participant whose whitelisted interface is not up would be created deaf (Fast DDS filters the
+// interface out for good): it must refuse to start instead, so that its supervisor retries.
+TEST(QosProfiles, ParticipantRefusesAnInterfaceThatIsNotUp) {
+  EXPECT_TRUE(InterfacesNotUp({"127.0.0.1"}).empty());
+  // 198.18.255.254: benchmarking space, on no interface of this machine or test namespace.
+  EXPECT_EQ(InterfacesNotUp({"127.0.0.1", "198.18.255.254"}),
+            std::vector<std::string>{"198.18.255.254"});
+  DdsOptions o;
+  o.profiles_file = QosFile();
+  o.domain_id = 201;
+  o.interfaces = {"198.18.255.254"};
+  o.interface_wait_s = 0.0;
+  try {
+    Participant p(o);
+    FAIL() << "created a participant on an interface that is not up";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("198.18.255.254"), std::string::npos) << e.what();
+  }
+  o.interfaces = {"127.0.0.1"};
+  EXPECT_NO_THROW(Participant p2(o));
+}
+
 }  // namespace
 }  // namespace meshsense::dds
