@@ -1,9 +1,10 @@
 # Three-aircraft mission of deploy/scenarios/default.yaml in containers, mirroring the network
-# namespace soak of `meshsense-mission soak` (docs/mission.md). Untested: no container engine runs on
-# the development machines. Design, addresses and what differs from the namespace soak:
-# deploy/containers/README.md.
+# namespace soak of `meshsense-mission soak` (docs/mission.md), with perfect links and no faults.
+# The tested way to run the services in containers is `meshsense-mission --containers IMAGE`
+# (docs/containers.md); this file has not been brought up here (deploy/containers/README.md).
 #
-#   docker compose -f deploy/containers/compose.yaml up --build     (or podman-compose, rootful)
+#   deploy/containers/make-image                                    (localhost/meshsense:latest)
+#   docker compose -f deploy/containers/compose.yaml up             (or podman-compose, rootful)
 #   docker compose -f deploy/containers/compose.yaml down -v        (-v: fresh journals next time)
 #
 # One container per node holds the node's network namespace and static address (ground,
@@ -13,11 +14,11 @@
 
 name: meshsense
 
+# The image of deploy/containers/make-image (FROM scratch: the installed build and its libraries);
+# no registry is needed or asked.
 x-image: &image
   image: localhost/meshsense:latest
-  build:
-    context: ../..
-    dockerfile: deploy/containers/Containerfile
+  pull_policy: never
 
 # A node: holds the network namespace (the services join it). NET_ADMIN only so that nft can be run
 # in it by hand to drop links (README.md); nothing in the mission needs it.
