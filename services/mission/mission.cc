@@ -122,7 +122,7 @@ class Mission {
   void EndPartitionIfDue();
   void PrepareConsole();
   void StartConsole();
-  void EndPartition(bool flight_over = false);
+  void EndPartition();
   void WatchRecovery(size_t entry, const std::string& kind, uint32_t node,
                      const std::string& service);
   void CheckRecoveries();
@@ -689,13 +689,14 @@ int Mission::Run() {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));  // the launcher's polling period
   }
   // Drain: the aircraft are back in range (links perfect), receivers are off; backfill completes.
-  if (partitioned_ != 0) EndPartition(/*flight_over=*/true);
+  if (partitioned_ != 0) EndPartition();
   UpdateMesh(true);
   const double drain_start = MonotonicS();
   if (!g_interrupted.load()) {
     std::fprintf(stderr, "mission: flight over, draining (links restored, waiting for backfill)\n");
     while (!g_interrupted.load() && MonotonicS() - drain_start < settings_.drain_max_wall_s) {
       sup_->Poll();
+      CheckRecoveries();
       if (Drained()) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
@@ -704,6 +705,7 @@ int Mission::Run() {
     const double wall_cap = MonotonicS() + 20;
     while (obs_->sim_now_ns() < settle_until && MonotonicS() < wall_cap) {
       sup_->Poll();
+      CheckRecoveries();
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
   }
@@ -765,7 +767,7 @@ void Mission::EndPartitionIfDue() {
   }
 }
 
-void Mission::EndPartition(bool flight_over) {
+void Mission::EndPartition() {
   fault_log_.push_back({{"t", static_cast<double>(obs_->sim_now_ns() - start_ns_) * 1e-9},
                         {"fault", disconnected_ ? "disconnect_end" : "partition_end"},
                         {"node", partitioned_}});
@@ -777,18 +779,11 @@ void Mission::EndPartition(bool flight_over) {
     }
   }
   // Recovered when fusion holds more of the aircraft's measurements than now (live or
-  // backfilled: its data flows again); at the end of the flight the receivers are off and the
-  // drain restores every link, so there is nothing to see.
-  for (auto it = pending_.begin(); it != pending_.end();)
-    if (flight_over && it->node == partitioned_ && it->service.empty()) {
-      fault_log_[it->entry]["recovered_s"] = nullptr;
-      fault_log_[it->entry]["recovery"] = "the flight ended first";
-      it = pending_.erase(it);
-    } else {
-      ++it;
-    }
+  // backfilled: its data flows again), or holds all it took. An aircraft that flies out of
+  // everyone's range after its links are back recovers in the drain, when every link is restored
+  // (`recovered_in_drain`). One still waiting at the report did not recover.
   for (auto& p : pending_)
-    if (p.node == partitioned_ && p.service.empty()) {
+    if (p.node == partitioned_ && p.service.empty() && p.since_ns == 0) {
       p.since_ns = obs_->sim_now_ns();
       const auto d = obs_->Deliveries();
       auto it = d.find(p.node);
@@ -815,10 +810,14 @@ void Mission::CheckRecoveries() {
     } else if (it->since_ns > 0) {  // the partition or disconnect has ended
       if (!have_d) d = obs_->Deliveries(), have_d = true;
       auto x = d.find(it->node);
-      done = x != d.end() && x->second.held > it->baseline;
+      const uint64_t taken = obs_->Counter(it->node, "ingest", "last_seq");
+      done = x != d.end() &&
+             (x->second.held > it->baseline || (x->second.held >= taken && x->second.missing == 0));
     }
     if (done) {
       fault_log_[it->entry]["recovered_s"] = static_cast<double>(now - it->since_ns) * 1e-9;
+      if (now >= start_ns_ + static_cast<int64_t>(duration_s_ * 1e9))
+        fault_log_[it->entry]["recovered_in_drain"] = true;
       it = pending_.erase(it);
     } else {
       ++it;
@@ -961,7 +960,6 @@ void Mission::WriteReport(const std::string& outcome) {
     for (const auto& f : fault_log_) {
       const std::string k = f.value("fault", "");
       if (k != "kill" && k != "partition" && k != "disconnect") continue;
-      if (f.contains("recovery")) continue;  // the flight ended before it could recover
       if (f.contains("recovered_s")) {
         ++recovered;
         worst = std::max(worst, f["recovered_s"].get<double>());
