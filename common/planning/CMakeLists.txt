@@ -4,6 +4,9 @@
 meshsense_library(planning
   SOURCES scenario.cc utility.cc full_mi.cc ga.cc planner.cc roles.cc
   PUBLIC_DEPS meshsense::models Eigen3::Eigen)
+# The utility's filter kernel has AVX2 / AVX-512 clones that must round exactly like the baseline
+# build (docs/planning.md, "Scale"): no fused multiply-adds.
+set_source_files_properties(utility.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # The eval-utility document (docs/contracts.md), kept out of the core so it needs no JSON library.
 meshsense_library(planning_json

@@ -1,7 +1,9 @@
 #include "common/planning/utility.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <set>
 
@@ -39,7 +41,234 @@ inline void PredictCv(double dt, const Mat4& q, Mat4* pp) {
   p += q;
 }
 
+// The filters of RunFilters, kLanes targets side by side in GCC vector types (docs/planning.md,
+// "Scale"). Each lane performs exactly the operations of the per-target Eigen loop this replaced
+// (v = P h summed over the columns in order, h.v as (h0 v0 + h2 v2) + (h1 v1 + h3 v3), d = 1 + w
+// h.v, P -= ((w / d) v) v^T, prod *= d), each with IEEE rounding, and utility.cc is compiled with
+// -ffp-contract=off so that no multiply-add is fused: the utilities are bit-identical to the
+// scalar loop, and the clones below differ only in vector width.
+constexpr int kLanes = 8;  // targets per group (the layout); each clone uses native vectors
+constexpr int kMaxGroups = (kMaxTargets + kLanes - 1) / kLanes;
+typedef double Vec2d __attribute__((vector_size(2 * sizeof(double))));  // SSE2 / NEON
+typedef double Vec4d __attribute__((vector_size(4 * sizeof(double))));  // AVX2
+typedef double Vec8d __attribute__((vector_size(8 * sizeof(double))));  // AVX-512
+
+struct FilterArgs {
+  int steps = 0;
+  int slots = 0;
+  int cand = -1;
+  int targets = 0;
+  int lanes = 0;                 // targets padded to a multiple of kLanes
+  const double* rows = nullptr;  // slot k's rows at rows + k * row_stride, [t][c][j]
+  size_t row_stride = 0;
+  const double* cand_rows = nullptr;  // [t][c][j]
+  const double* beta = nullptr;       // [t][k]
+  const double* prior = nullptr;      // [e][j]
+  const char* cv = nullptr;           // [j]
+  const char* group_cv = nullptr;     // [group]: 0 no, 1 some, 2 all lanes constant-velocity
+  const Vec4* rssi_q = nullptr;
+  const Mat4* bearing_q = nullptr;
+  double dt = 0;
+  // With `start`: resume at step t0 just before the candidate's measurement, from that state
+  // (StateSize(lanes) doubles: covariances [group][e][lane], then prod[lane], then
+  // log_acc[lane]); else from the priors at step 0.
+  int t0 = 0;
+  const double* start = nullptr;
+  // If set (and cand >= 0), the state just before the candidate's measurement at each step t is
+  // copied to record + t * StateSize(lanes).
+  double* record = nullptr;
+};
+
+constexpr size_t StateSize(int lanes) { return static_cast<size_t>(18) * lanes; }
+
+template <typename V>
+[[gnu::always_inline]] inline void LoadLanes(const double* p, V* v) {
+  std::memcpy(v, p, sizeof *v);
+}
+
+template <typename V>
+[[gnu::always_inline]] inline void StoreLanes(double* p, const V& v) {
+  std::memcpy(p, &v, sizeof v);
+}
+
+// One vehicle's measurement of a group of targets: p[e * kLanes + lane] (e = col * 4 + row),
+// rows[c * lanes + lane], weight w = beta > 0, in vectors V of the clone's width. Lanes with
+// h P h^T <= 0 (e.g. a zero row) are left as they are, as the scalar loop skips them.
+template <typename V>
+[[gnu::always_inline]] inline void UpdateGroup(double* p, double* prod, const double* rows,
+                                               int lanes, double w) {
+  constexpr int kWidth = sizeof(V) / sizeof(double);
+  for (int o = 0; o < kLanes; o += kWidth) {
+    // P is read from memory where it is used (not copied into an array of vectors, which the
+    // narrower clones would spill).
+    V h0, h1, h2, h3, pr;
+    LoadLanes(rows + o, &h0);
+    LoadLanes(rows + lanes + o, &h1);
+    LoadLanes(rows + 2 * lanes + o, &h2);
+    LoadLanes(rows + 3 * lanes + o, &h3);
+    LoadLanes(prod + o, &pr);
+    V v[4];
+    for (int i = 0; i < 4; ++i) {
+      V a0, a1, a2, a3;
+      LoadLanes(p + i * kLanes + o, &a0);
+      LoadLanes(p + (4 + i) * kLanes + o, &a1);
+      LoadLanes(p + (8 + i) * kLanes + o, &a2);
+      LoadLanes(p + (12 + i) * kLanes + o, &a3);
+      v[i] = ((a0 * h0 + a1 * h1) + a2 * h2) + a3 * h3;
+    }
+    const V sv = (h0 * v[0] + h2 * v[2]) + (h1 * v[1] + h3 * v[3]);
+    const V zero = {};
+    const auto on = sv > zero;
+    const V d = 1.0 + w * sv;
+    const V c = w / d;
+    V cv[4];
+    for (int i = 0; i < 4; ++i) cv[i] = c * v[i];
+    // AVX-512 masks the stores for free; narrower clones blend only when a lane is skipped.
+    bool all = sizeof(V) < 64;
+    for (int l = 0; all && l < kWidth; ++l) all = on[l] != 0;
+    if (all) {
+      StoreLanes(prod + o, V(pr * d));
+      for (int col = 0; col < 4; ++col)
+        for (int i = 0; i < 4; ++i) {
+          V x;
+          LoadLanes(p + (col * 4 + i) * kLanes + o, &x);
+          StoreLanes(p + (col * 4 + i) * kLanes + o, V(x - cv[i] * v[col]));
+        }
+      continue;
+    }
+    StoreLanes(prod + o, V(on ? pr * d : pr));
+    for (int col = 0; col < 4; ++col)
+      for (int i = 0; i < 4; ++i) {
+        V x;
+        LoadLanes(p + (col * 4 + i) * kLanes + o, &x);
+        StoreLanes(p + (col * 4 + i) * kLanes + o, V(on ? x - cv[i] * v[col] : x));
+      }
+  }
+}
+
+template <typename V>
+[[gnu::always_inline]] inline double FilterKernel(const FilterArgs& a, double* per_target) {
+  const int lanes = a.lanes, groups = lanes / kLanes;
+  const size_t state_size = StateSize(lanes);
+  alignas(64) double state[StateSize(kMaxGroups * kLanes)];
+  double* p = state;                     // [group][e][lane]
+  double* prod = state + 16 * lanes;     // [lane]
+  double* log_acc = state + 17 * lanes;  // [lane]
+  if (a.start) {
+    std::memcpy(state, a.start, state_size * sizeof(double));
+  } else {
+    for (int g = 0; g < groups; ++g)
+      for (int e = 0; e < 16; ++e)
+        std::memcpy(&p[(g * 16 + e) * kLanes], a.prior + e * lanes + g * kLanes,
+                    kLanes * sizeof(double));
+    for (int j = 0; j < lanes; ++j) {
+      prod[j] = 1.0;
+      log_acc[j] = 0.0;
+    }
+  }
+  const Vec4& q = *a.rssi_q;
+  for (int t = a.start ? a.t0 : 0; t < a.steps; ++t) {
+    const bool resumed = a.start && t == a.t0;  // prediction and earlier slots done
+    for (int g = 0; g < groups && !resumed; ++g) {
+      double* pg = &p[g * 16 * kLanes];
+      if (!a.group_cv[g]) {
+        for (int i = 0; i < 4; ++i)
+          for (int o = 0; o < kLanes; o += static_cast<int>(sizeof(V) / sizeof(double))) {
+            V x;
+            LoadLanes(pg + i * 5 * kLanes + o, &x);
+            StoreLanes(pg + i * 5 * kLanes + o, V(x + q[i]));
+          }
+        continue;
+      }
+      if (a.group_cv[g] == 2) {  // every lane constant-velocity: PredictCv lane by lane
+        constexpr int kWidth = sizeof(V) / sizeof(double);
+        const double dt = a.dt;
+        const Mat4& bq = *a.bearing_q;
+        for (int o = 0; o < kLanes; o += kWidth) {
+          auto axpy = [&](int dst, int src) {  // P[dst] += dt P[src], entries e = col * 4 + row
+            V x, y;
+            LoadLanes(pg + dst * kLanes + o, &x);
+            LoadLanes(pg + src * kLanes + o, &y);
+            StoreLanes(pg + dst * kLanes + o, V(x + dt * y));
+          };
+          for (int c = 0; c < 4; ++c) axpy(c * 4 + 0, c * 4 + 2);  // row 0 += dt row 2
+          for (int c = 0; c < 4; ++c) axpy(c * 4 + 1, c * 4 + 3);  // row 1 += dt row 3
+          for (int r = 0; r < 4; ++r) axpy(0 * 4 + r, 2 * 4 + r);  // col 0 += dt col 2
+          for (int r = 0; r < 4; ++r) axpy(1 * 4 + r, 3 * 4 + r);  // col 1 += dt col 3
+          for (int e = 0; e < 16; ++e) {
+            V x;
+            LoadLanes(pg + e * kLanes + o, &x);
+            StoreLanes(pg + e * kLanes + o, V(x + bq(e % 4, e / 4)));
+          }
+        }
+        continue;
+      }
+      for (int l = 0; l < kLanes; ++l) {  // mixed: one target at a time, as the scalar loop
+        if (!a.cv[g * kLanes + l]) {
+          for (int i = 0; i < 4; ++i) pg[i * 5 * kLanes + l] += q[i];
+          continue;
+        }
+        Mat4 m;
+        for (int e = 0; e < 16; ++e) m(e % 4, e / 4) = pg[e * kLanes + l];
+        PredictCv(a.dt, *a.bearing_q, &m);
+        for (int e = 0; e < 16; ++e) pg[e * kLanes + l] = m(e % 4, e / 4);
+      }
+    }
+    for (int k = resumed ? a.cand : 0; k < a.slots; ++k) {
+      if (k == a.cand && a.record)
+        std::memcpy(a.record + t * state_size, state, state_size * sizeof(double));
+      const double w = a.beta[t * kMaxVehicles + k];
+      if (!(w > 0.0)) continue;
+      const double* rows = (k == a.cand ? a.cand_rows : a.rows + k * a.row_stride) + t * 4 * lanes;
+      for (int g = 0; g < groups; ++g)
+        UpdateGroup<V>(&p[g * 16 * kLanes], &prod[g * kLanes], rows + g * kLanes, lanes, w);
+    }
+    for (int j = 0; j < lanes; ++j)
+      if (prod[j] > 1e200) {
+        log_acc[j] += std::log(prod[j]);
+        prod[j] = 1.0;
+      }
+  }
+  double total = 0.0;
+  for (int j = 0; j < a.targets; ++j) {
+    const double jt = 0.5 * (log_acc[j] + std::log(prod[j]));
+    if (per_target) per_target[j] = jt;
+    total += jt;
+  }
+  return total;
+}
+
+using FilterFn = double (*)(const FilterArgs&, double*);
+
+double FilterGeneric(const FilterArgs& a, double* per_target) {
+  return FilterKernel<Vec2d>(a, per_target);
+}
+
+#if defined(__x86_64__) || defined(__i386__)
+__attribute__((target("avx2"))) double FilterAvx2(const FilterArgs& a, double* per_target) {
+  return FilterKernel<Vec4d>(a, per_target);
+}
+__attribute__((target("avx512f"))) double FilterAvx512(const FilterArgs& a, double* per_target) {
+  return FilterKernel<Vec8d>(a, per_target);
+}
+#endif
+
+std::atomic<bool> g_generic_filters{false};
+
+FilterFn BestFilter() {
+#if defined(__x86_64__) || defined(__i386__)
+  static const FilterFn best = __builtin_cpu_supports("avx512f") ? FilterAvx512
+                               : __builtin_cpu_supports("avx2")  ? FilterAvx2
+                                                                 : FilterGeneric;
+#else
+  static const FilterFn best = FilterGeneric;
+#endif
+  return g_generic_filters.load(std::memory_order_relaxed) ? FilterGeneric : best;
+}
+
 }  // namespace
+
+void UseGenericFilterKernel(bool on) { g_generic_filters.store(on); }
 
 std::string UtilityEvaluator::Init(const Scenario& s, const std::vector<int>& listed) {
   std::string err = Validate(s);
@@ -61,7 +290,29 @@ std::string UtilityEvaluator::Init(const Scenario& s, const std::vector<int>& li
   max_range_ = s.link.MaxRange();
   plans_.assign(kMaxVehicles * kMaxSteps, 0.0);
   pos_.assign(kMaxVehicles * kMaxSteps, Vec3::Zero());
-  rows_.assign(kMaxVehicles * kMaxTargets * kMaxSteps, Vec4::Zero());
+  lanes_ = (targets_ + kLanes - 1) / kLanes * kLanes;
+  rows_.assign(static_cast<size_t>(kMaxVehicles) * steps_ * 4 * lanes_, 0.0);
+  prior_.assign(16 * lanes_, 0.0);
+  cv_.assign(lanes_, 0);
+  group_cv_.assign(lanes_ / kLanes, 0);
+  rssi_.assign(lanes_, 0);
+  emitters_.assign(3 * lanes_, 0.0);
+  for (int j = 0; j < targets_; ++j) {
+    const TargetPrior& tg = s_.targets[j];
+    if (tg.sensor != Sensor::kRssi) continue;
+    const double scale = std::sqrt(s_.measurements_per_step) / s_.rssi_sigma_db;
+    rssi_[j] = 1;
+    emitters_[j] = tg.mean[0];
+    emitters_[lanes_ + j] = tg.mean[1];
+    emitters_[2 * lanes_ + j] = -10.0 * tg.mean[3] / std::log(10.0) * scale;
+  }
+  for (int j = 0; j < lanes_; ++j) {
+    const TargetPrior& tg = s_.targets[j < targets_ ? j : 0];  // padding: copies of target 0
+    for (int e = 0; e < 16; ++e) prior_[e * lanes_ + j] = tg.cov(e % 4, e / 4);
+    cv_[j] = tg.sensor == Sensor::kBearing;
+    group_cv_[j / kLanes] += cv_[j];
+  }
+  for (char& g : group_cv_) g = g == 0 ? 0 : g == kLanes ? 2 : 1;  // none, all, mixed
   means_.assign(kMaxTargets * kMaxSteps, Vec4::Zero());
   for (int j = 0; j < targets_; ++j)
     for (int t = 0; t < steps_; ++t)
@@ -69,52 +320,81 @@ std::string UtilityEvaluator::Init(const Scenario& s, const std::vector<int>& li
   links_.assign(kMaxSteps * kMaxNodes * kMaxNodes, 0.0);
   beta_.assign(kMaxSteps * kMaxVehicles, 0.0);
   cand_pos_.assign(kMaxSteps, Vec3::Zero());
-  cand_rows_.assign(kMaxTargets * kMaxSteps, Vec4::Zero());
+  cand_rows_.assign(static_cast<size_t>(steps_) * 4 * lanes_, 0.0);
   cand_beta_.assign(kMaxSteps * kMaxVehicles, 0.0);
   others_beta_.assign(kMaxSteps * kMaxVehicles, 0.0);
   others_apsp_.assign(kMaxSteps * kMaxVehicles * kMaxVehicles, 0.0);
   others_cand_ = -1;
   others_dirty_ = true;
+  ++version_;
+  for (Snapshot& sn : snaps_) {
+    sn.slot = -1;
+    sn.pos.assign(steps_, Vec3::Zero());
+    sn.states.assign(steps_ * StateSize(lanes_), 0.0);
+    sn.beta.assign(steps_ * kMaxVehicles, 0.0);
+  }
   const double zeros[kMaxSteps] = {};
   for (int k = 0; k < n_; ++k) {
     std::copy(zeros, zeros + steps_, &plans_[k * kMaxSteps]);
     Rollout(s_.vehicles[listed_[k]], zeros, steps_, s_.dt_s, &pos_[k * kMaxSteps]);
-    ComputeRows(k, &pos_[k * kMaxSteps], &rows_[k * kMaxTargets * kMaxSteps]);
+    ComputeRows(k, &pos_[k * kMaxSteps], &rows_[static_cast<size_t>(k) * steps_ * 4 * lanes_]);
   }
   ComputeFixedLinks();
   dirty_ = true;
   return "";
 }
 
-void UtilityEvaluator::ComputeRows(int k, const Vec3* pos, Vec4* rows) const {
-  (void)k;
+void UtilityEvaluator::ComputeRows(int k, const Vec3* pos, double* rows, int t0,
+                                   const double* beta) const {
   const TargetPrior* targets = s_.targets.data();
+  const int lanes = lanes_, nt = targets_;
   const double listen2 = s_.listen_radius_m > 0 ? s_.listen_radius_m * s_.listen_radius_m : 0.0;
-  for (int j = 0; j < targets_; ++j) {
-    Vec4* out = rows + j * kMaxSteps;
-    if (targets[j].sensor != Sensor::kRssi) {
-      for (int t = 0; t < steps_; ++t)
-        out[t] = ScaledRow(s_, targets[j], means_[j * kMaxSteps + t], pos[t]);
-      continue;
+  // RSSI (the hot path): models::RssiJacobian inlined with the constant sqrt(m) / sigma folded
+  // in; the emitter is stationary, so the mean is the same at every step. Tests hold this equal
+  // to ScaledRow. One step at a time, the targets innermost (so the arithmetic vectorises), the
+  // logarithms in a loop of their own.
+  const double scale = std::sqrt(s_.measurements_per_step) / s_.rssi_sigma_db;
+  const double k_log = -10.0 / std::log(10.0) * 0.5 * scale;  // -10 log10(r) = k log(r^2)
+  constexpr double kMin2 = models::kMinRangeM * models::kMinRangeM;
+  const double* ex = &emitters_[0];
+  const double* ey = &emitters_[lanes];
+  const double* ek = &emitters_[2 * lanes];  // k_pos = -10 alpha / ln 10 * scale
+  const char* rssi = rssi_.data();
+  for (int t = t0; t < steps_; ++t) {
+    if (beta && !(beta[t * kMaxVehicles + k] > 0.0)) continue;  // not read (RunFilters)
+    double* r0 = &rows[t * 4 * lanes];
+    double* r1 = r0 + lanes;
+    double* r2 = r1 + lanes;
+    double* r3 = r2 + lanes;
+    const double px = pos[t][0], py = pos[t][1], dz = pos[t][2];
+    double rr[kMaxTargets];
+    for (int j = 0; j < nt; ++j) {
+      const double dx = ex[j] - px, dy = ey[j] - py;
+      r0[j] = dx;
+      r1[j] = dy;
+      rr[j] = std::max(kMin2, dx * dx + dy * dy + dz * dz);
     }
-    // RSSI (the hot path): models::RssiJacobian inlined with the constant sqrt(m) / sigma folded
-    // in; the emitter is stationary, so the mean is the same at every step. Tests hold this equal
-    // to ScaledRow.
-    const Vec4& mu = targets[j].mean;
-    const double scale = std::sqrt(s_.measurements_per_step) / s_.rssi_sigma_db;
-    const double k_pos = -10.0 * mu[3] / std::log(10.0) * scale;
-    const double k_log = -10.0 / std::log(10.0) * 0.5 * scale;  // -10 log10(r) = k log(r^2)
-    constexpr double kMin2 = models::kMinRangeM * models::kMinRangeM;
-    for (int t = 0; t < steps_; ++t) {
-      const double dx = mu[0] - pos[t][0], dy = mu[1] - pos[t][1], dz = pos[t][2];
-      const double r2 = std::max(kMin2, dx * dx + dy * dy + dz * dz);
-      if (listen2 > 0 && r2 > listen2) {
-        out[t].setZero();
-        continue;
-      }
-      const double c = k_pos / r2;
-      out[t] = Vec4(c * dx, c * dy, scale, k_log * std::log(r2));
+    for (int j = 0; j < nt; ++j)
+      if (rssi[j] && !(listen2 > 0 && rr[j] > listen2)) r3[j] = k_log * std::log(rr[j]);
+    for (int j = 0; j < nt; ++j) {
+      const bool out = listen2 > 0 && rr[j] > listen2;
+      const double c = ek[j] / rr[j];
+      r0[j] = out ? 0.0 : c * r0[j];
+      r1[j] = out ? 0.0 : c * r1[j];
+      r2[j] = out ? 0.0 : scale;
+      r3[j] = out ? 0.0 : r3[j];
     }
+    for (int j = 0; j < nt; ++j) {
+      if (rssi[j]) continue;
+      const Vec4 h = ScaledRow(s_, targets[j], means_[j * kMaxSteps + t], pos[t]);
+      r0[j] = h[0];
+      r1[j] = h[1];
+      r2[j] = h[2];
+      r3[j] = h[3];
+    }
+    // Padding lanes: copies of target 0 (see lanes_).
+    for (int c = 0; c < 4; ++c)
+      for (int j = nt; j < lanes; ++j) r0[c * lanes + j] = r0[c * lanes];
   }
 }
 
@@ -137,10 +417,11 @@ void UtilityEvaluator::ComputeFixedLinks() {
 }
 
 void UtilityEvaluator::SetPlan(int k, const double* u) {
+  ++version_;
   std::copy(u, u + steps_, &plans_[k * kMaxSteps]);
   Vec3* pos = &pos_[k * kMaxSteps];
   Rollout(s_.vehicles[listed_[k]], u, steps_, s_.dt_s, pos);
-  ComputeRows(k, pos, &rows_[k * kMaxTargets * kMaxSteps]);
+  ComputeRows(k, pos, &rows_[static_cast<size_t>(k) * steps_ * 4 * lanes_]);
   if (s_.comm == Comm::kMultihop) {
     const int nn = n_ + 1, c = k + 1;
     for (int t = 0; t < steps_; ++t) {
@@ -251,56 +532,29 @@ void UtilityEvaluator::ComputeBetas(int cand, const Vec3* cand_pos, double* beta
   }
 }
 
-double UtilityEvaluator::RunFilters(int cand, const Vec4* cand_rows, const double* beta,
-                                    double* per_target) const {
-  // Step-major with the targets innermost: the targets' filters are independent, so their
-  // (latency-bound) rank-one updates overlap in the pipeline.
-  const int n = n_, nt = targets_;
-  Mat4 p[kMaxTargets];
-  double prod[kMaxTargets], log_acc[kMaxTargets];
-  bool cv[kMaxTargets];
-  for (int j = 0; j < nt; ++j) {
-    p[j] = s_.targets[j].cov;
-    prod[j] = 1.0;
-    log_acc[j] = 0.0;
-    cv[j] = s_.targets[j].sensor == Sensor::kBearing;
-  }
-  const Vec4 q = s_.rssi_q_diag;
-  for (int t = 0; t < steps_; ++t) {
-    for (int j = 0; j < nt; ++j) {
-      if (cv[j]) {
-        PredictCv(s_.dt_s, s_.bearing_q, &p[j]);
-      } else {
-        p[j].diagonal() += q;
-      }
-    }
-    for (int k = 0; k < n; ++k) {
-      const double w = beta[t * kMaxVehicles + k];
-      if (!(w > 0.0)) continue;
-      const Vec4* rows = k == cand ? cand_rows + t : &rows_[k * kMaxTargets * kMaxSteps + t];
-      for (int j = 0; j < nt; ++j) {
-        const Vec4& h = rows[j * kMaxSteps];
-        const Vec4 v = p[j] * h;
-        const double sv = h.dot(v);
-        if (!(sv > 0.0)) continue;
-        const double d = 1.0 + w * sv;
-        p[j].noalias() -= (w / d) * v * v.transpose();
-        prod[j] *= d;
-      }
-    }
-    for (int j = 0; j < nt; ++j)
-      if (prod[j] > 1e200) {
-        log_acc[j] += std::log(prod[j]);
-        prod[j] = 1.0;
-      }
-  }
-  double total = 0.0;
-  for (int j = 0; j < nt; ++j) {
-    const double jt = 0.5 * (log_acc[j] + std::log(prod[j]));
-    if (per_target) per_target[j] = jt;
-    total += jt;
-  }
-  return total;
+double UtilityEvaluator::RunFilters(int cand, const double* cand_rows, const double* beta,
+                                    double* per_target, int t0, const double* start,
+                                    double* record) const {
+  FilterArgs a;
+  a.t0 = t0;
+  a.start = start;
+  a.record = record;
+  a.steps = steps_;
+  a.slots = n_;
+  a.cand = cand;
+  a.targets = targets_;
+  a.lanes = lanes_;
+  a.rows = rows_.data();
+  a.row_stride = static_cast<size_t>(steps_) * 4 * lanes_;
+  a.cand_rows = cand_rows;
+  a.beta = beta;
+  a.prior = prior_.data();
+  a.cv = cv_.data();
+  a.group_cv = group_cv_.data();
+  a.rssi_q = &s_.rssi_q_diag;
+  a.bearing_q = &s_.bearing_q;
+  a.dt = s_.dt_s;
+  return BestFilter()(a, per_target);
 }
 
 double UtilityEvaluator::Evaluate() {
@@ -314,7 +568,19 @@ double UtilityEvaluator::Evaluate() {
 double UtilityEvaluator::EvaluateCandidate(int k, const double* u) {
   Vec3* pos = cand_pos_.data();
   Rollout(s_.vehicles[listed_[k]], u, steps_, s_.dt_s, pos);
-  ComputeRows(k, pos, cand_rows_.data());
+  // The recorded candidate of this slot (see Snapshot) with the longest run of leading steps
+  // flown bit for bit the same: L steps.
+  int same = 0;
+  Snapshot* from = nullptr;
+  for (Snapshot& sn : snaps_) {
+    if (sn.slot != k || sn.version != version_) continue;
+    int l = 0;
+    while (l < steps_ && std::memcmp(sn.pos[l].data(), pos[l].data(), 3 * sizeof(double)) == 0) ++l;
+    if (!from || l > same) {
+      same = l;
+      from = &sn;
+    }
+  }
   double* beta = cand_beta_.data();
   if (s_.comm == Comm::kMultihop) {
     // The candidate's best route goes through a fixed slot m (or straight to the base); another
@@ -322,7 +588,7 @@ double UtilityEvaluator::EvaluateCandidate(int k, const double* u) {
     if (others_dirty_ || others_cand_ != k) PrepareOthers(k);
     const int n = n_;
     double lc[kMaxVehicles];
-    for (int t = 0; t < steps_; ++t) {
+    for (int t = std::max(0, same - 1); t < steps_; ++t) {
       const Vec3& pc = pos[t];
       const double* ob = &others_beta_[t * kMaxVehicles];
       const double* ap = &others_apsp_[t * kMaxVehicles * kMaxVehicles];
@@ -355,13 +621,66 @@ double UtilityEvaluator::EvaluateCandidate(int k, const double* u) {
     }
     std::copy(beta_.begin(), beta_.begin() + steps_ * kMaxVehicles, beta);
     if (s_.comm == Comm::kDirect) {
-      for (int t = 0; t < steps_; ++t) {
+      for (int t = std::max(0, same - 1); t < steps_; ++t) {
         const double d = (pos[t] - s_.base).norm();
         beta[t * kMaxVehicles + k] = d > max_range_ ? 0.0 : s_.link.Beta(d);
       }
     }
   }
-  return RunFilters(k, cand_rows_.data(), beta, nullptr);
+  // Resume just before the candidate's measurement at step L if the earlier slots' delivery
+  // probabilities at L are those of the snapshot (the state there depends on nothing else), else
+  // at step L - 1 (where the candidate flew the same). With L = 0, any snapshot will do.
+  const double* start = nullptr;
+  int t0 = 0;
+  auto earlier_same = [&](const Snapshot& sn, int t) {
+    return std::memcmp(&sn.beta[t * kMaxVehicles], &beta[t * kMaxVehicles], k * sizeof(double)) ==
+           0;
+  };
+  const size_t state_size = StateSize(lanes_);
+  if (from) {
+    if (same == steps_) {
+      t0 = steps_ - 1;
+    } else if (earlier_same(*from, same)) {
+      t0 = same;
+    } else {
+      t0 = same - 1;
+      if (same == 0)
+        for (Snapshot& sn : snaps_)
+          if (&sn != from && sn.slot == k && sn.version == version_ && earlier_same(sn, 0)) {
+            from = &sn;
+            t0 = 0;
+          }
+    }
+    if (t0 >= 0) {
+      start = &from->states[t0 * state_size];
+      from->used = ++stamp_;
+    } else {
+      t0 = 0;
+    }
+  }
+  // A candidate sharing no step with a snapshot is recorded in the one used least recently.
+  Snapshot* rec = nullptr;
+  auto start_of = [&](Snapshot* sn) { return start ? sn : nullptr; };
+  if (same == 0) {
+    for (Snapshot& sn : snaps_) {
+      if (&sn == start_of(from)) continue;  // not the one the filters start from
+      if (!rec) {
+        rec = &sn;
+        continue;
+      }
+      const bool stale = sn.slot != k || sn.version != version_;
+      const bool rec_stale = rec->slot != k || rec->version != version_;
+      if ((stale && !rec_stale) || (stale == rec_stale && sn.used < rec->used)) rec = &sn;
+    }
+    rec->slot = k;
+    rec->version = version_;
+    rec->used = ++stamp_;
+    std::copy(pos, pos + steps_, rec->pos.begin());
+    std::copy(beta, beta + steps_ * kMaxVehicles, rec->beta.begin());
+  }
+  ComputeRows(k, pos, cand_rows_.data(), t0, beta);
+  return RunFilters(k, cand_rows_.data(), beta, nullptr, t0, start,
+                    rec ? rec->states.data() : nullptr);
 }
 
 UtilityDetails UtilityEvaluator::Details() {

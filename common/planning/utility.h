@@ -68,10 +68,16 @@ class UtilityEvaluator {
   const Vec3& candidate_position(int t) const { return cand_pos_[t]; }
 
  private:
-  void ComputeRows(int k, const Vec3* pos, Vec4* rows) const;  // rows[j * kMaxSteps + t]
-  void ComputeFixedLinks();                                    // all pairs, current plans
+  // rows[(t * 4 + c) * lanes_ + j]: component c of target j's row at step t (see rows_), for the
+  // steps t >= t0 (and, given beta, only those where beta[t][k] > 0: the others are not read).
+  void ComputeRows(int k, const Vec3* pos, double* rows, int t0 = 0,
+                   const double* beta = nullptr) const;
+  void ComputeFixedLinks();  // all pairs, current plans
   void ComputeBetas(int cand, const Vec3* cand_pos, double* beta, int* via = nullptr) const;
-  double RunFilters(int cand, const Vec4* cand_rows, const double* beta, double* per_target) const;
+  // The filters, from the priors or (start) from a recorded state just before the candidate's
+  // measurement at step t0; record: where to copy that state at every step (see Snapshot).
+  double RunFilters(int cand, const double* cand_rows, const double* beta, double* per_target,
+                    int t0 = 0, const double* start = nullptr, double* record = nullptr) const;
 
   Scenario s_;
   std::vector<int> listed_;
@@ -81,15 +87,43 @@ class UtilityEvaluator {
   double max_range_ = 0;
   std::vector<double> plans_;  // [k][t]
   std::vector<Vec3> pos_;      // [k][t]
-  std::vector<Vec4> rows_;     // [k][j][t]: H / sigma * sqrt(measurements per step)
-  std::vector<Vec4> means_;    // [j][t]
-  std::vector<double> links_;  // [t][a][b], node 0 = base, node k+1 = slot k
-  std::vector<double> beta_;   // [t][k] for the current plans
+  // The filters run on groups of targets side by side (docs/planning.md, "Scale"): targets are
+  // padded to lanes_ (a multiple of the group width) with copies of target 0, and the rows and
+  // prior covariances are stored component-major so that one load gives a group's values.
+  int lanes_ = 0;
+  std::vector<double> rows_;      // [k][t][c][j]: H / sigma * sqrt(measurements per step)
+  std::vector<double> prior_;     // [e][j]: P_0 entry e = col * 4 + row
+  std::vector<char> cv_;          // [j]: constant-velocity (bearing) target
+  std::vector<char> rssi_;        // [j]: RSSI emitter
+  std::vector<double> emitters_;  // [x, y, k_pos][j] of the RSSI emitters (ComputeRows)
+  std::vector<char> group_cv_;    // [group]: 0 no, 1 some, 2 all constant-velocity targets
+  std::vector<Vec4> means_;       // [j][t]
+  std::vector<double> links_;     // [t][a][b], node 0 = base, node k+1 = slot k
+  std::vector<double> beta_;      // [t][k] for the current plans
   // Scratch for candidates (sized once in Init).
   std::vector<Vec3> cand_pos_;
-  std::vector<Vec4> cand_rows_;
+  std::vector<double> cand_rows_;  // [t][c][j]
   std::vector<double> cand_beta_;
   bool dirty_ = true;  // beta_ needs recomputing
+  // Candidates of one slot that fly their first L steps exactly as a recorded candidate did (the
+  // polish's one-coordinate probes, docs/planning.md "Scale") resume the filters from its state:
+  // every input of a step (the candidate's rows, all delivery probabilities) depends only on the
+  // positions at that step and the fixed plans, so the state just before the candidate's
+  // measurement at step L is the recorded one when the earlier slots' delivery probabilities at
+  // L are too (at step 0 that needs no shared step), and at step L - 1 always. A candidate
+  // sharing no step with any snapshot is recorded in the one used least recently (four: the GA's
+  // children often share their first steps with a recent candidate). SetPlan invalidates them.
+  struct Snapshot {
+    int slot = -1;
+    unsigned long long version = 0;
+    unsigned long long used = 0;
+    std::vector<Vec3> pos;       // [t]
+    std::vector<double> beta;    // [t][k]
+    std::vector<double> states;  // [t][state]: just before the candidate's measurement at t
+  };
+  Snapshot snaps_[4];
+  unsigned long long version_ = 0;  // of the fixed plans
+  unsigned long long stamp_ = 0;
   // Multi-hop candidates: routes of the other slots avoiding slot others_cand_, and their
   // all-pairs best relay products, so a candidate's routes cost O(N^2) per step.
   void PrepareOthers(int cand);
@@ -108,6 +142,11 @@ double EvaluatePlan(const Scenario& s, const Plan& plan, UtilityDetails* details
 /// covariance, log det by Cholesky of M^+ and M^-, routes by RouteSolver::Solve): slow, for tests.
 double ReferenceUtility(const Scenario& s, const Plan& plan,
                         std::vector<double>* per_target = nullptr);
+
+/// For tests: true runs the evaluators' filters with the kernel built for the baseline instruction
+/// set instead of the widest the CPU supports (AVX-512 or AVX2 on x86-64). The kernels perform the
+/// same floating-point operations, so the utilities are bit-identical either way.
+void UseGenericFilterKernel(bool on);
 
 /// Delivery probabilities beta_t^n of the listed vehicles at the given positions
 /// (positions[k], k = 0..count-1), per the scenario's communication model.

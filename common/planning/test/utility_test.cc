@@ -102,6 +102,55 @@ TEST(Utility, IncrementalCandidateMatchesFullEvaluation) {
   }
 }
 
+// The filters run targets side by side (the widest kernel the CPU has) and resume candidates
+// from recorded states (docs/planning.md, "Scale"); neither may change a bit of the utility.
+TEST(Utility, KernelsAndResumedCandidatesAreBitIdentical) {
+  Rng rng(23);
+  for (Comm comm : {Comm::kPerfect, Comm::kDirect, Comm::kMultihop}) {
+    for (int variant = 0; variant < 2; ++variant) {
+      // 11 targets (two groups, the second padded), RSSI and bearings mixed.
+      Scenario s = test::RandomScenario(&rng, comm, 5, 7, 10, false);
+      const Scenario b = test::RandomScenario(&rng, comm, 1, 4, 10, true);
+      s.targets.insert(s.targets.begin() + 3, b.targets.begin(), b.targets.end());
+      if (variant == 1) s.listen_radius_m = 500;  // zero rows out of earshot
+      const Plan p = test::RandomPlan(s, &rng);
+      UtilityEvaluator warm;
+      ASSERT_EQ(warm.Init(s), "");
+      warm.SetPlans(p);
+      for (int k = 0; k < 5; ++k) {
+        std::vector<double> base = test::RandomPlan(s, &rng)[k];
+        for (int probe = -1; probe < s.steps; ++probe) {
+          // The polish's one-coordinate probes (and, every third, a repeat of the base).
+          std::vector<double> u = base;
+          if (probe >= 0 && probe % 3 != 2) u[probe] += 1e-6;
+          const double resumed = warm.EvaluateCandidate(k, u.data());
+          UtilityEvaluator fresh;
+          ASSERT_EQ(fresh.Init(s), "");
+          fresh.SetPlans(p);
+          const double first = fresh.EvaluateCandidate(k, u.data());
+          UseGenericFilterKernel(true);
+          const double generic = fresh.EvaluateCandidate(k, u.data());
+          UtilityEvaluator fresh_generic;
+          ASSERT_EQ(fresh_generic.Init(s), "");
+          fresh_generic.SetPlans(p);
+          const double generic_first = fresh_generic.EvaluateCandidate(k, u.data());
+          UseGenericFilterKernel(false);
+          EXPECT_EQ(resumed, first) << CommName(comm) << " slot " << k << " probe " << probe;
+          EXPECT_EQ(generic, first) << CommName(comm) << " slot " << k << " probe " << probe;
+          EXPECT_EQ(generic_first, first) << CommName(comm) << " slot " << k;
+          Plan q = p;
+          q[k] = u;
+          EXPECT_NEAR(first, EvaluatePlan(s, q), 1e-12 * std::abs(first));
+        }
+      }
+      UseGenericFilterKernel(true);
+      const double generic = EvaluatePlan(s, p);
+      UseGenericFilterKernel(false);
+      EXPECT_EQ(generic, EvaluatePlan(s, p)) << CommName(comm);
+    }
+  }
+}
+
 TEST(Utility, InlinedRssiRowsMatchTheModel) {
   Rng rng(19);
   Scenario s = test::RandomScenario(&rng, Comm::kPerfect, 1, 1, 1, false);
