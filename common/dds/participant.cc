@@ -35,6 +35,7 @@ DdsOptions DdsOptions::FromConfig(const Config& c) {
   if (!o.udp && !o.shm) c.Fail("udp", "cannot be false while shm is false too: no transport left");
   o.interfaces = c.GetList<std::string>("interfaces", {});
   o.peers = c.GetList<std::string>("peers", {});
+  o.interface_wait_s = c.GetInRange<double>("interface_wait_s", o.interface_wait_s, 0.0, 600.0);
   o.discovery_server = c.Get<std::string>("discovery_server", "");
   o.discovery_server_backup = c.Get<std::string>("discovery_server_backup", "");
   o.max_initial_peers = c.GetInRange<uint32_t>("max_initial_peers", 48, 1, 120);

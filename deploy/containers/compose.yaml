@@ -31,21 +31,23 @@ x-node: &node
 
 # A service: restarted when it fails, like systemd's Restart=on-failure and the mission's
 # supervisor; SIGTERM then SIGKILL after 5 s, like TimeoutStopSec=5s and the mission's stop.
+# ipc: host: Fast DDS data sharing maps segments in /dev/shm between the participants of one node
+# (one host id), so they must see one /dev/shm (docs/containers.md, "Shared memory").
 x-service: &service
   <<: *image
+  ipc: host
   restart: on-failure
   stop_grace_period: 5s
   depends_on:
     sim:
       condition: service_healthy
 
+# Made beforehand, internal and without DNS so that nothing is forwarded off the machine:
+#   podman network create --internal --disable-dns --subnet 198.18.100.0/24 meshsense_mesh
 networks:
   mesh:
-    driver: bridge
-    ipam:
-      config:
-        - subnet: 198.18.100.0/24
-          gateway: 198.18.100.1
+    external: true
+    name: meshsense_mesh
 
 volumes:
   run: {}          # the sim's run directory: receiver/autopilot endpoints, truth log
@@ -61,6 +63,7 @@ services:
   sim:
     <<: *image
     hostname: sim
+    ipc: host
     networks:
       mesh:
         ipv4_address: 198.18.100.2
