@@ -123,8 +123,7 @@ class Mission {
   void PrepareConsole();
   void StartConsole();
   void EndPartition();
-  void WatchRecovery(size_t entry, const std::string& kind, uint32_t node,
-                     const std::string& service);
+  void WatchRecovery(size_t entry, uint32_t node, const std::string& service);
   void CheckRecoveries();
 
   MissionFlags f_;
@@ -138,6 +137,8 @@ class Mission {
   NodeInfo sim_node_;
   std::unique_ptr<Supervisor> sup_;
   std::unique_ptr<Containers> containers_;  // --containers: every process in its own container
+  // Each service process's node and service ("aircraft-2-planner" -> 2, "planner").
+  std::map<std::string, std::pair<uint32_t, std::string>> services_;
   std::map<std::string, std::unique_ptr<NotifyListener>> notify_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<Observer> obs_;
@@ -159,7 +160,6 @@ class Mission {
   // cut-off aircraft's measurements reaching fusion again after its links are back.
   struct Pending {
     size_t entry;
-    std::string kind;
     uint32_t node;
     std::string service;
     uint64_t baseline;
@@ -467,7 +467,10 @@ void Mission::StartNodes() {
     std::ofstream(nodes_[a.id].config) << em.c_str() << "\n";
   }
   auto svc = [&](uint32_t node, const std::string& service) {
-    Start((node == 0 ? std::string("ground") : "aircraft-" + std::to_string(node)) + "-" + service,
+    const std::string name =
+        (node == 0 ? std::string("ground") : "aircraft-" + std::to_string(node)) + "-" + service;
+    services_[name] = {node, service};
+    Start(name,
           {Bin("meshsense-" + service), "--config", nodes_[node].config, "--node-id",
            std::to_string(node)},
           node, true);
@@ -793,10 +796,9 @@ void Mission::EndPartition() {
   disconnected_ = false;
 }
 
-void Mission::WatchRecovery(size_t entry, const std::string& kind, uint32_t node,
-                            const std::string& service) {
+void Mission::WatchRecovery(size_t entry, uint32_t node, const std::string& service) {
   uint64_t base = service.empty() ? 0 : obs_->Instances(node, service);
-  pending_.push_back({entry, kind, node, service, base, service.empty() ? 0 : obs_->sim_now_ns()});
+  pending_.push_back({entry, node, service, base, service.empty() ? 0 : obs_->sim_now_ns()});
 }
 
 void Mission::CheckRecoveries() {
@@ -873,12 +875,8 @@ void Mission::InjectFault(std::mt19937_64& rng) {
     }
     ++kills_;
     entry["process"] = victim;
-    // "<node>-<service>": ground-fusion, aircraft-2-planner.
-    const size_t dash = victim.rfind('-');
-    const std::string node_part = victim.substr(0, dash);
-    const uint32_t node =
-        node_part == "ground" ? 0u : static_cast<uint32_t>(std::stoul(node_part.substr(9)));
-    WatchRecovery(fault_log_.size(), kind, node, victim.substr(dash + 1));
+    const auto& [node, service] = services_.at(victim);
+    WatchRecovery(fault_log_.size(), node, service);
   } else {
     std::vector<uint32_t> ids;
     for (const auto& a : scenario_.aircraft) ids.push_back(a.id);
@@ -897,7 +895,7 @@ void Mission::InjectFault(std::mt19937_64& rng) {
     UpdateMesh(false);
     entry["node"] = partitioned_;
     entry["duration_s"] = len;
-    WatchRecovery(fault_log_.size(), kind, partitioned_, "");
+    WatchRecovery(fault_log_.size(), partitioned_, "");
   }
   ++faults_injected_;
   fault_log_.push_back(entry);
