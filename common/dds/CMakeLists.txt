@@ -8,3 +8,9 @@ meshsense_test(dds_test
   DEPS meshsense::dds
   LABELS unit)
 target_compile_definitions(dds_test PRIVATE MESHSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+meshsense_test(discovery_server_test
+  SOURCES test/discovery_server_test.cc
+  DEPS meshsense::dds
+  LABELS integration)
+target_compile_definitions(discovery_server_test PRIVATE MESHSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <random>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -38,6 +39,13 @@ DdsOptions DdsOptions::FromConfig(const Config& c) {
   o.interface_wait_s = c.GetInRange<double>("interface_wait_s", o.interface_wait_s, 0.0, 600.0);
   o.discovery_server = c.Get<std::string>("discovery_server", "");
   o.discovery_server_backup = c.Get<std::string>("discovery_server_backup", "");
+  o.discovery_server_id = c.GetInRange<int>("discovery_server_id", -1, -1, 255);
+  o.discovery_server_port =
+      c.GetInRange<uint16_t>("discovery_server_port", o.discovery_server_port, 1, 65535);
+  o.discovery_server_lease_s =
+      c.GetInRange<double>("discovery_server_lease_s", o.discovery_server_lease_s, 0.0, 3600.0);
+  if (o.discovery_server_id >= 0 && o.interfaces.empty())
+    c.Fail("discovery_server_id", "needs `interfaces`: the address the server listens on");
   o.max_initial_peers = c.GetInRange<uint32_t>("max_initial_peers", 48, 1, 120);
   auto s = c.Section("security");
   o.security_ca = s.Get<std::string>("ca", "");
@@ -116,12 +124,17 @@ Locator_t UdpLocator(const std::string& spec, uint32_t default_port) {
   return loc;
 }
 
-void AddServer(fdds::DomainParticipantQos& qos, const std::string& spec, int id) {
+// Well-known GUID prefix of `fastdds discovery -i <id>`: "44.53.<id>.5f.45.50.52.4f.53.49.4d.41".
+std::string ServerPrefix(int id) {
+  char hex[3];
+  std::snprintf(hex, sizeof hex, "%02x", id & 0xff);
+  return std::string("44.53.") + hex + ".5f.45.50.52.4f.53.49.4d.41";
+}
+
+void AddServer(fdds::DomainParticipantQos& qos, const std::string& spec, int id, uint16_t port) {
   eprosima::fastrtps::rtps::RemoteServerAttributes server;
-  // Well-known GUID prefix of `fastdds discovery -i <id>`.
-  std::string prefix = "44.53.0" + std::to_string(id) + ".5f.45.50.52.4f.53.49.4d.41";
-  server.ReadguidPrefix(prefix.c_str());
-  server.metatrafficUnicastLocatorList.push_back(UdpLocator(spec, 11811));
+  server.ReadguidPrefix(ServerPrefix(id).c_str());
+  server.metatrafficUnicastLocatorList.push_back(UdpLocator(spec, port));
   qos.wire_protocol().builtin.discovery_config.m_DiscoveryServers.push_back(server);
 }
 
@@ -176,7 +189,7 @@ fdds::DomainParticipantQos MakeParticipantQos(const DdsOptions& o) {
       if (auto udp = std::dynamic_pointer_cast<rtps::UDPv4TransportDescriptor>(d))
         udp->maxInitialPeersRange = o.max_initial_peers;
   }
-  if (!o.shm) {
+  if (!o.shm && o.discovery_server_id < 0) {
     // Without shared memory nothing needs the host part of the GUID prefix, and Fast DDS's
     // default (host id + process id) collides when processes run in PID namespaces of their own
     // (every one is PID 1): participants taken for one another lose each other's data. A random
@@ -187,11 +200,37 @@ fdds::DomainParticipantQos MakeParticipantQos(const DdsOptions& o) {
     std::random_device rd;
     for (size_t i = 2; i < prefix.size; ++i) prefix.value[i] = static_cast<uint8_t>(rd() & 0xff);
   }
-  if (!o.discovery_server.empty()) {
+  if (o.discovery_server_id >= 0) {
+    if (o.interfaces.empty())
+      throw std::invalid_argument(
+          "a Discovery Server needs `interfaces`: the address it listens on");
+    // A server (docs/deployment.md "Discovery Server"): its well-known prefix, its well-known
+    // port on its own address; clients need nothing else to find it.
+    auto& b = qos.wire_protocol().builtin;
+    b.discovery_config.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::SERVER;
+    std::istringstream(ServerPrefix(o.discovery_server_id)) >> qos.wire_protocol().prefix;
+    b.metatrafficUnicastLocatorList.clear();
+    b.metatrafficUnicastLocatorList.push_back(
+        UdpLocator(o.interfaces.front(), o.discovery_server_port));
+    b.initialPeersList.clear();
+    if (o.discovery_server_lease_s > 0) {
+      b.discovery_config.leaseDuration = eprosima::fastrtps::Duration_t(o.discovery_server_lease_s);
+      if (b.discovery_config.leaseDuration_announcementperiod >= b.discovery_config.leaseDuration)
+        b.discovery_config.leaseDuration_announcementperiod =
+            eprosima::fastrtps::Duration_t(o.discovery_server_lease_s / 4);
+    }
+    // The other server(s): a server is a client of its peers, so each knows every participant
+    // even if one reached only the other.
+    if (!o.discovery_server.empty() && o.discovery_server_id != 0)
+      AddServer(qos, o.discovery_server, 0, o.discovery_server_port);
+    if (!o.discovery_server_backup.empty() && o.discovery_server_id != 1)
+      AddServer(qos, o.discovery_server_backup, 1, o.discovery_server_port);
+  } else if (!o.discovery_server.empty()) {
     auto& dc = qos.wire_protocol().builtin.discovery_config;
     dc.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
-    AddServer(qos, o.discovery_server, 0);
-    if (!o.discovery_server_backup.empty()) AddServer(qos, o.discovery_server_backup, 1);
+    AddServer(qos, o.discovery_server, 0, o.discovery_server_port);
+    if (!o.discovery_server_backup.empty())
+      AddServer(qos, o.discovery_server_backup, 1, o.discovery_server_port);
     qos.wire_protocol().builtin.initialPeersList.clear();
   }
   if (!o.security_ca.empty()) {
@@ -248,6 +287,23 @@ void Participant::Discovery::on_publisher_discovery(
     }
   }
   changed.notify_all();
+}
+
+void Participant::Discovery::on_participant_discovery(
+    fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+  std::lock_guard<std::mutex> lock(mutex);
+  const auto& prefix = info.info.m_guid.guidPrefix;
+  if (info.status == Status::DISCOVERED_PARTICIPANT ||
+      info.status == Status::CHANGED_QOS_PARTICIPANT)
+    participants.insert(prefix);
+  else
+    participants.erase(prefix);  // removed, dropped (lease expired) or ignored
+}
+
+int Participant::Participants() const {
+  std::lock_guard<std::mutex> lock(discovery_->mutex);
+  return static_cast<int>(discovery_->participants.size());
 }
 
 uint32_t Participant::WriterNode(const eprosima::fastrtps::rtps::GUID_t& writer,

@@ -13,6 +13,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,14 @@ struct DdsOptions {
   std::string discovery_server;
   /// Same for a backup server (id 1).
   std::string discovery_server_backup;
+  /// >= 0: this participant IS Discovery Server `id` (Fast DDS's well-known GUID prefix of that
+  /// id), listening on the first of `interfaces` at `discovery_server_port`; it connects to the
+  /// servers named above that are not itself, so primary and backup share what they know.
+  int discovery_server_id = -1;
+  uint16_t discovery_server_port = 11811;
+  /// A server's lease [s] (0: the profile's, 300 s). Clients drop a server they have not heard
+  /// from for this long and ping it again, which is how they reconnect to a restarted one.
+  double discovery_server_lease_s = 0;
   /// Participant ids probed per initial peer address.
   uint32_t max_initial_peers = 48;
   /// DDS Security (issue 8): all paths empty means off.
@@ -100,6 +109,10 @@ class Participant {
   /// up to `wait_s`.
   uint32_t WriterNode(const eprosima::fastrtps::rtps::GUID_t& writer, double wait_s = 0.05) const;
 
+  /// Remote participants discovered and not (yet) removed: through a Discovery Server, those the
+  /// server told this one about; on a server, its clients and the other servers.
+  int Participants() const;
+
   /// Registers the type (once) and returns the topic of that name (created once).
   eprosima::fastdds::dds::Topic* topic(const std::string& name,
                                        eprosima::fastdds::dds::TopicDataType* type_prototype);
@@ -108,7 +121,11 @@ class Participant {
   struct Discovery : eprosima::fastdds::dds::DomainParticipantListener {
     void on_publisher_discovery(eprosima::fastdds::dds::DomainParticipant*,
                                 eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override;
+    void on_participant_discovery(
+        eprosima::fastdds::dds::DomainParticipant*,
+        eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
     mutable std::mutex mutex;
+    std::set<eprosima::fastrtps::rtps::GuidPrefix_t> participants;
     std::condition_variable changed;
     std::map<eprosima::fastrtps::rtps::GUID_t, uint32_t> writer_node;
   };

@@ -22,7 +22,7 @@ namespace {
 
 const char* const kServiceSections[] = {"ingest",  "fusion", "planner", "linkmon",
                                         "record",  "replay", "gateway", "sim",
-                                        "mission", "probe",  "console"};
+                                        "mission", "probe",  "console", "discovery"};
 
 uint64_t ResidentBytes() {
   std::ifstream statm("/proc/self/statm");
@@ -150,6 +150,9 @@ void Service::HealthThread() {
       h.detail(health_.detail().substr(0, 127));
       h.uptime_s(static_cast<double>(now - started_steady_ns_) * 1e-9);
       h.rss_bytes(ResidentBytes());
+      // Remote DDS participants this one knows (how far discovery got, docs/operations.md).
+      if (participant_) health_.Set("dds_participants", participant_->Participants());
+      for (const auto& g : gauges_) g(health_);
       health_.FillCounters(&h);
       writer->Write(h);
       next_health += period_ns;

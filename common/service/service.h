@@ -19,6 +19,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -75,6 +76,9 @@ class Service {
   /// The clock's time for validating a sample's stamp (0 while a simulated clock is not valid).
   int64_t ValidationNowNs() const { return clock_->Valid() ? clock_->NowNs() : 0; }
   dds::Loop& loop() { return loop_; }
+  /// Runs `gauge` on the health thread just before each ServiceHealth sample is filled (gauges
+  /// read from DDS status, such as a reader's matched writers). Call before Start().
+  void OnHealth(std::function<void(Health&)> gauge) { gauges_.push_back(std::move(gauge)); }
 
   /// Blocks (on the loop) until the clock is valid or the service is stopping; false if stopping
   /// or `timeout_s` of wall time passed. Only needed with `clock: sim`.
@@ -108,6 +112,7 @@ class Service {
   std::atomic<bool> health_stop_{false};
   std::atomic<bool> failed_{false};
   double health_period_s_ = 1.0;
+  std::vector<std::function<void(Health&)>> gauges_;
   int64_t started_steady_ns_ = 0;
   uint64_t watchdog_usec_ = 0;
 };

@@ -13,6 +13,12 @@ dds:
   interfaces: [198.18.1.10]       # this node's mesh (bat0) address
   peers: [198.18.1.10, 198.18.1.11, 198.18.1.12, 198.18.1.13]   # every node's mesh address
   max_initial_peers: 8
+  # Or discover through the mesh's Discovery Servers (docs/deployment.md "Discovery Server": a
+  # tenth of the steady discovery traffic, slower rediscovery of a restarted service over a poor
+  # link): drop the two lines above, start meshsense-discovery@0 on the ground station and @1 on
+  # aircraft 1 (deploy/config/discovery-*.yaml), and set
+  #   discovery_server: 198.18.1.10
+  #   discovery_server_backup: 198.18.1.11
   # security:                     # DDS Security (docs/security.md, deploy/security/make-pki)
   #   ca: /etc/meshsense/security/ca.pem
   #   certificate: /etc/meshsense/security/cert.pem

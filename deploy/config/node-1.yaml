@@ -10,8 +10,14 @@ dds:
   domain_id: 10
   shm: false
   interfaces: [198.18.1.11]
-  peers: [198.18.1.10, 198.18.1.11, 198.18.1.12, 198.18.1.13]
+  peers: [198.18.1.10, 198.18.1.11, 198.18.1.12, 198.18.1.13]   # every node's mesh address
   max_initial_peers: 8
+  # Or discover through the mesh's Discovery Servers (docs/deployment.md "Discovery Server": a
+  # tenth of the steady discovery traffic, slower rediscovery of a restarted service over a poor
+  # link): drop the two lines above, start meshsense-discovery@0 on the ground station and @1 on
+  # aircraft 1 (deploy/config/discovery-*.yaml), and set
+  #   discovery_server: 198.18.1.10
+  #   discovery_server_backup: 198.18.1.11
 ingest:
   vehicle_id: 1
   device: /dev/ttyUSB0            # the 433 MHz receiver

@@ -1,5 +1,6 @@
 meshsense_executable(meshsense-mission
   SOURCES mission_main.cc mission.cc supervisor.cc observer.cc report.cc containers.cc
+          discovery_traffic.cc
   DEPS meshsense::dds meshsense::io meshsense::service meshsense::netns meshsense::mesh
        meshsense::sim_core
        meshsense::console_core

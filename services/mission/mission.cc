@@ -69,6 +69,13 @@ struct Settings {
   double hop_penalty = 0.0;
   std::string log_level = "info";
   bool fusion_search_prior = true;  ///< planner.search is fusion's prior too
+  /// With the emulated mesh: `server` (a Discovery Server on the ground station, a backup on an
+  /// aircraft, every participant a client of both) or `peers` (unicast initial peers).
+  std::string discovery = "peers";
+  uint32_t discovery_backup = 0;  ///< the aircraft running the backup server (0: first in order)
+  /// The flight starts when every planner has matched every planner's plan writer, or after this.
+  double discovery_wait_s = 60;
+  double discovery_server_lease_s = 5;  ///< the servers' lease (0: the profile's 300 s)
 
   static Settings From(const Config& c) {
     Settings s;
@@ -89,6 +96,11 @@ struct Settings {
     s.log_level =
         c.GetChoice("log_level", s.log_level, {"trace", "debug", "info", "warn", "error"});
     s.fusion_search_prior = c.Get<bool>("fusion_search_prior", s.fusion_search_prior);
+    s.discovery = c.GetChoice("discovery", s.discovery, {"server", "peers"});
+    s.discovery_backup = c.GetInRange<uint32_t>("discovery_backup", 0, 0, 254);
+    s.discovery_wait_s = c.GetInRange<double>("discovery_wait_s", s.discovery_wait_s, 0.0, 600.0);
+    s.discovery_server_lease_s =
+        c.GetInRange<double>("discovery_server_lease_s", s.discovery_server_lease_s, 0.0, 3600.0);
     return s;
   }
 };
@@ -109,6 +121,8 @@ class Mission {
   void MakeConfigs();
   void Overrides(YAML::Node* n, std::initializer_list<const char*> sections) const;
   YAML::Node CommonConfig(uint32_t node_id, const std::string& ip) const;
+  void StartServers();
+  void WaitForTeam();
   void StartSim();
   void StartNodes();
   void Start(const std::string& name, std::vector<std::string> argv, uint32_t node_id,
@@ -164,8 +178,15 @@ class Mission {
     std::string service;
     uint64_t baseline;
     int64_t since_ns;
+    bool server = false;  ///< a Discovery Server: recovered once it knows every live participant
   };
   std::vector<Pending> pending_;
+  /// Discovery Servers (settings_.discovery == "server" on the emulated mesh): node of the
+  /// primary (the ground station, 0) and of the backup; the launcher's names for them.
+  bool servers_ = false;
+  uint32_t backup_node_ = 0;
+  std::string primary_name_, backup_name_;
+  json startup_ = json::object();  ///< report.json `startup`
   int failsafe_before_ = 0;
   double started_wall_ = 0;
 };
@@ -178,6 +199,7 @@ void Mission::Prepare() {
   }
   if (f_.security == "on") settings_.security = true;
   if (f_.security == "off") settings_.security = false;
+  if (!f_.discovery.empty()) settings_.discovery = f_.discovery;
   duration_s_ =
       f_.soak ? f_.duration_s : (f_.duration_s > 0 ? f_.duration_s : scenario_.duration_s);
   out_ = fs::absolute(f_.out).string();
@@ -231,6 +253,17 @@ void Mission::Prepare() {
     for (uint32_t id : ids) nodes_[id] = {id, "127.0.0.1", ""};
     sim_node_ = {kSimNodeId, "127.0.0.1", ""};
   }
+  servers_ = mesh_ && settings_.discovery == "server";
+  if (servers_) {
+    // The backup on the first aircraft in the priority order unless the scenario names one.
+    std::vector<std::pair<uint32_t, uint32_t>> prio;
+    for (const auto& a : scenario_.aircraft) prio.emplace_back(a.priority, a.id);
+    std::sort(prio.begin(), prio.end());
+    backup_node_ = settings_.discovery_backup ? settings_.discovery_backup : prio.front().second;
+    if (!nodes_.count(backup_node_) || backup_node_ == 0)
+      throw ConfigError(f_.scenario + ": mission.discovery_backup: " +
+                        std::to_string(backup_node_) + " is not an aircraft of the scenario");
+  }
   if (settings_.security) {
     pki_ = out_ + "/pki";
     fs::remove_all(pki_);
@@ -260,9 +293,14 @@ YAML::Node Mission::CommonConfig(uint32_t node_id, const std::string& ip) const 
     // Across namespaces shared memory would bypass the emulated links: UDP only.
     dds["shm"] = false;
     dds["interfaces"].push_back(ip);
-    for (const auto& [id, n2] : nodes_) dds["peers"].push_back(n2.ip);
-    dds["peers"].push_back(sim_node_.ip);
-    dds["max_initial_peers"] = 8;
+    if (servers_) {
+      dds["discovery_server"] = nodes_.at(0).ip;
+      dds["discovery_server_backup"] = nodes_.at(backup_node_).ip;
+    } else {
+      for (const auto& [id, n2] : nodes_) dds["peers"].push_back(n2.ip);
+      dds["peers"].push_back(sim_node_.ip);
+      dds["max_initial_peers"] = 8;
+    }
   }
   if (settings_.security) {
     const std::string me = pki_ + "/node-" + std::to_string(node_id);
@@ -376,6 +414,14 @@ void Mission::MakeConfigs() {
     n["clock"] = "system";
     sim_node_.config = write("sim", n);
   }
+  if (servers_) {
+    for (const auto& [node, id] : {std::pair<uint32_t, int>{0, 0}, {backup_node_, 1}}) {
+      YAML::Node n = CommonConfig(node, nodes_[node].ip);
+      n["discovery"]["server_id"] = id;
+      n["discovery"]["lease_s"] = settings_.discovery_server_lease_s;
+      write("discovery-" + std::to_string(id), n);
+    }
+  }
 }
 
 std::vector<std::string> Mission::Prefix(uint32_t node) const {
@@ -418,6 +464,51 @@ void Mission::Start(const std::string& name, std::vector<std::string> argv, uint
                              std::to_string(settings_.startup_timeout_s) + " s (see " + logs_ +
                              "/" + name + ".log)");
   notify_[name] = std::move(listener);
+}
+
+void Mission::StartServers() {
+  if (!servers_) return;
+  // The primary on the ground station, the backup on an aircraft: before everything else, so
+  // every client finds a server at once (a client also keeps pinging one that is not there yet).
+  for (const auto& [node, id] : {std::pair<uint32_t, int>{0, 0}, {backup_node_, 1}}) {
+    const std::string name =
+        (node == 0 ? std::string("ground") : "aircraft-" + std::to_string(node)) + "-discovery";
+    (id == 0 ? primary_name_ : backup_name_) = name;
+    services_[name] = {node, "discovery"};
+    Start(name,
+          {Bin("meshsense-discovery"), "--config",
+           cfg_dir_ + "/discovery-" + std::to_string(id) + ".yaml", "--node-id",
+           std::to_string(node)},
+          node, true);
+  }
+}
+
+void Mission::WaitForTeam() {
+  // Every planner has matched the plan writer of every planner (its own included).
+  const double t0 = MonotonicS();
+  const uint64_t team = scenario_.aircraft.size();
+  bool complete = false;
+  while (!g_interrupted.load()) {
+    const auto h = obs_->Health();
+    complete = true;
+    for (const auto& a : scenario_.aircraft) {
+      auto it = h.find({a.id, "planner"});
+      if (it == h.end() || !it->second.count("plan_writers") ||
+          it->second.at("plan_writers") < team)
+        complete = false;
+    }
+    if (complete || MonotonicS() - t0 >= settings_.discovery_wait_s) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));  // polling the observer's health
+  }
+  const double waited = MonotonicS() - t0;
+  startup_ = {{"discovery", servers_ ? "server" : (mesh_ ? "peers" : "loopback")},
+              {"team_discovered", complete},
+              {"discovery_wait_s", waited}};
+  if (servers_) startup_["servers"] = {{"primary", primary_name_}, {"backup", backup_name_}};
+  if (!complete)
+    spdlog::warn(
+        "the planners had not all matched each other's plans after {:.1f} s: flying anyway",
+        waited);
 }
 
 void Mission::StartSim() {
@@ -619,9 +710,14 @@ int Mission::Run() {
     if (mesh_) {
       o.shm = false;
       o.interfaces = {sim_node_.ip};
-      for (const auto& [id, n] : nodes_) o.peers.push_back(n.ip);
-      o.peers.push_back(sim_node_.ip);
-      o.max_initial_peers = 8;
+      if (servers_) {
+        o.discovery_server = nodes_.at(0).ip;
+        o.discovery_server_backup = nodes_.at(backup_node_).ip;
+      } else {
+        for (const auto& [id, n] : nodes_) o.peers.push_back(n.ip);
+        o.peers.push_back(sim_node_.ip);
+        o.max_initial_peers = 8;
+      }
     }
     if (settings_.security) {
       const std::string me = pki_ + "/node-" + std::to_string(kMonitorNodeId);
@@ -635,11 +731,15 @@ int Mission::Run() {
     participant_ = std::make_unique<dds::Participant>(o);
     obs_ = std::make_unique<Observer>(*participant_);
   }
+  StartServers();
   StartSim();
   StartNodes();
   // The sim held its clock at the start while the services came up (on a busy machine that takes
-  // seconds of wall time, which at 10x would be a minute of flight with nobody planning): the
-  // mesh gets its first links and routes, then the flight starts.
+  // seconds of wall time, which at 10x would be a minute of flight with nobody planning), and
+  // holds it until the team has discovered itself: over a lossy mesh discovery takes long, and a
+  // planner that has not matched the plans of the aircraft before it extrapolates them. Then the
+  // mesh gets its first links and routes, and the flight starts.
+  WaitForTeam();
   UpdateMesh(false);
   std::ofstream(run_ + "/go") << "go\n";
   std::fprintf(stderr, "mission: %d processes up in %.1f s, flight started\n", sup_->started(),
@@ -809,6 +909,15 @@ void Mission::CheckRecoveries() {
     bool done = false;
     if (!it->service.empty()) {
       done = obs_->Instances(it->node, it->service) > it->baseline;
+      if (done && it->server) {
+        // A restarted server has reconnected once it knows every live participant: one client per
+        // running process (its own process's included), the launcher's observer, and the other
+        // server if it runs.
+        uint64_t live = 1;
+        for (const auto& n : sup_->Names()) live += sup_->Running(n);
+        if (sup_->Running(it->node == 0 ? backup_name_ : primary_name_)) ++live;
+        done = obs_->Counter(it->node, it->service, "server_participants") >= live;
+      }
     } else if (it->since_ns > 0) {  // the partition or disconnect has ended
       if (!have_d) d = obs_->Deliveries(), have_d = true;
       auto x = d.find(it->node);
@@ -817,7 +926,12 @@ void Mission::CheckRecoveries() {
              (x->second.held > it->baseline || (x->second.held >= taken && x->second.missing == 0));
     }
     if (done) {
-      fault_log_[it->entry]["recovered_s"] = static_cast<double>(now - it->since_ns) * 1e-9;
+      auto& f = fault_log_[it->entry];
+      f["recovered_s"] = static_cast<double>(now - it->since_ns) * 1e-9;
+      // A Discovery Server's reconnection: from its restart (after the hold) to knowing everyone.
+      if (f.value("fault", "") == "discovery")
+        f["reconnect_s"] =
+            std::max(0.0, f["recovered_s"].get<double>() - f.value("held_down_s", 0.0));
       if (now >= start_ns_ + static_cast<int64_t>(duration_s_ * 1e9))
         fault_log_[it->entry]["recovered_in_drain"] = true;
       it = pending_.erase(it);
@@ -829,9 +943,8 @@ void Mission::CheckRecoveries() {
 
 void Mission::InjectFault(std::mt19937_64& rng) {
   const double t = static_cast<double>(obs_->sim_now_ns() - start_ns_) * 1e-9;
-  // The kinds that apply now: a partition needs the emulated mesh and none already on; there is
-  // no Discovery Server to kill (discovery is by unicast initial peers), so `discovery` never
-  // applies and is reported as skipped.
+  // The kinds that apply now: a partition needs the emulated mesh and none already on; a
+  // `discovery` fault needs the Discovery Servers (the emulated mesh's default) and the primary up.
   // A disconnect takes an aircraft whose autopilot is not on the network (the sim's UDP
   // autopilot is physics, not radio, and would be cut with it).
   std::vector<uint32_t> wired;
@@ -842,11 +955,29 @@ void Mission::InjectFault(std::mt19937_64& rng) {
     if (k == "kill") kinds.push_back(k);
     if (k == "partition" && mesh_ && partitioned_ == 0) kinds.push_back(k);
     if (k == "disconnect" && mesh_ && partitioned_ == 0 && !wired.empty()) kinds.push_back(k);
+    if (k == "discovery" && servers_ && sup_->Running(primary_name_)) kinds.push_back(k);
   }
   if (kinds.empty()) return;
   const std::string kind = kinds[std::uniform_int_distribution<size_t>(0, kinds.size() - 1)(rng)];
   json entry = {{"t", t}, {"fault", kind}};
-  if (kind == "kill") {
+  if (kind == "discovery") {
+    // The primary server down for 30 s of sim time: clients keep what they discovered and find
+    // newcomers through the backup; recovered when the restarted primary knows as many
+    // participants as before (docs/deployment.md "Discovery Server").
+    const uint64_t knew = obs_->Counter(0, "discovery", "server_participants");
+    sup_->HoldRestart(primary_name_, 30.0 / f_.speed);
+    if (containers_) {
+      entry["container"] = containers_->tag() + "-" + primary_name_;
+      containers_->Kill(entry["container"]);
+    } else {
+      sup_->Kill(primary_name_, SIGKILL);
+    }
+    entry["process"] = primary_name_;
+    entry["held_down_s"] = 30.0;
+    entry["participants_known_before"] = knew;
+    WatchRecovery(fault_log_.size(), 0, "discovery");
+    pending_.back().server = true;
+  } else if (kind == "kill") {
     auto names = sup_->Names();
     names.erase(std::remove(names.begin(), names.end(), "sim"), names.end());
     // The first kill takes a planner and keeps it down for 15 s, so the gateway's plan-ran-out
@@ -927,6 +1058,7 @@ void Mission::WriteReport(const std::string& outcome) {
       in.partitions.emplace_back(f["t"].get<double>(),
                                  f["t"].get<double>() + f["duration_s"].get<double>());
   json report = BuildReport(in);
+  report["startup"] = startup_;
   if (f_.record) {
     std::error_code ec;
     const auto bytes = fs::file_size(out_ + "/mission.mcap", ec);
@@ -945,8 +1077,9 @@ void Mission::WriteReport(const std::string& outcome) {
                         obs_->SolveTimes(), start_ns_ + warmup_ns);
     json skipped = json::object();
     for (const auto& k : f_.faults)
-      if (k == "discovery")
-        skipped[k] = "no Discovery Server to kill: discovery is by unicast initial peers";
+      if (k == "discovery" && !servers_)
+        skipped[k] = mesh_ ? "no Discovery Server to kill: mission.discovery is peers"
+                           : "no Discovery Server to kill: --mesh ideal discovers on loopback";
       else if ((k == "partition" || k == "disconnect") && !mesh_)
         skipped[k] = "no emulated mesh (--mesh ideal)";
     soak["faults_not_applicable"] = skipped;
@@ -957,7 +1090,7 @@ void Mission::WriteReport(const std::string& outcome) {
     double worst = 0;
     for (const auto& f : fault_log_) {
       const std::string k = f.value("fault", "");
-      if (k != "kill" && k != "partition" && k != "disconnect") continue;
+      if (k != "kill" && k != "partition" && k != "disconnect" && k != "discovery") continue;
       if (f.contains("recovered_s")) {
         ++recovered;
         worst = std::max(worst, f["recovered_s"].get<double>());

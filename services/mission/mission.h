@@ -21,6 +21,7 @@ struct MissionFlags {
   bool soak = false;
   double duration_s = 0;              ///< sim seconds (soak: required; run: the scenario's)
   std::vector<std::string> faults;    ///< kill, partition, disconnect, discovery
+  std::string discovery;              ///< server | peers | "" (the scenario's mission.discovery)
   std::string security = "scenario";  ///< on | off | scenario (the scenario's mission.security)
   bool keep_namespaces = false;
   /// --console [ADDR]: run meshsense-console on the ground node, reachable at ADDR on this

@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/util/config.h"
+#include "discovery_traffic.h"
 #include "mission.h"
 
 int main(int argc, char** argv) {
@@ -31,6 +32,10 @@ int main(int argc, char** argv) {
                   "ideal: all on loopback, perfect links")
         ->check(CLI::IsMember({"netns", "ideal"}));
     c->add_option("--seed", f.seed, "seed of the sim's noise and the planners' optimisers");
+    c->add_option("--discovery", f.discovery,
+                  "with --mesh netns: server (Discovery Servers) or peers (unicast initial "
+                  "peers); default: the scenario's mission.discovery")
+        ->check(CLI::IsMember({"server", "peers"}));
     c->add_option("--security", f.security,
                   "DDS Security: on, off, or as the scenario's mission.security says")
         ->check(CLI::IsMember({"on", "off", "scenario"}));
@@ -54,7 +59,42 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::Range(10.0, 1e6));
   s->add_option("--faults", faults, "comma-separated: kill, partition, disconnect, discovery");
+  meshsense::mission::DiscoveryTrafficFlags dt;
+  auto* d = app.add_subcommand("discovery-traffic",
+                               "measure discovery traffic per node on the emulated mesh, unicast "
+                               "peers or Discovery Servers (docs/deployment.md)");
+  d->add_option("--nodes", dt.nodes, "nodes (network namespaces)")->check(CLI::Range(2, 64));
+  d->add_option("--participants", dt.per_node, "DDS participants per node")
+      ->check(CLI::Range(1, 64));
+  d->add_option("--discovery", dt.mode, "server or peers")
+      ->check(CLI::IsMember({"server", "peers"}));
+  d->add_option("--startup", dt.startup_s, "start-up window [s]")->check(CLI::Range(5.0, 600.0));
+  d->add_option("--steady", dt.steady_s, "steady-state window after it [s]")
+      ->check(CLI::Range(5.0, 3600.0));
+  d->add_option("--out", dt.out, "JSON result file");
+  meshsense::mission::DiscoveryProbeFlags pf;
+  auto* pr = app.add_subcommand("discovery-probe", "(internal) one node of discovery-traffic");
+  pr->group("");
+  pr->add_option("--node", pf.node)->required();
+  pr->add_option("--ip", pf.ip)->required();
+  pr->add_option("--participants", pf.participants);
+  pr->add_option("--domain", pf.domain);
+  pr->add_option("--peers", pf.peers)->delimiter(',');
+  pr->add_option("--primary", pf.primary);
+  pr->add_option("--backup", pf.backup);
+  pr->add_option("--server-id", pf.server_id);
+  pr->add_option("--status", pf.status);
   CLI11_PARSE(app, argc, argv);
+  if (d->parsed() || pr->parsed()) {
+    spdlog::set_pattern("[%H:%M:%S.%e] [mission] [%l] %v");
+    try {
+      return d->parsed() ? meshsense::mission::RunDiscoveryTraffic(dt)
+                         : meshsense::mission::RunDiscoveryProbe(pf);
+    } catch (const std::exception& e) {
+      std::cerr << "meshsense-mission: error: " << e.what() << std::endl;
+      return 1;
+    }
+  }
   MissionFlags f = r->parsed() ? run : soak;
   if ((r->parsed() ? r : s)->count("--console") > 0 && f.console.empty())
     f.console = "127.0.0.1:8080";

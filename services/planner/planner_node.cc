@@ -110,6 +110,9 @@ PlannerNode::PlannerNode(Service& s)
   s.loop().OnData(links_, [this](const msg::LinkModel& m, const auto&) {
     inputs_->OnLinkModel(m, s_.ValidationNowNs());
   });
+  // Plan writers matched (every planner of the team, this one included, once discovery is done):
+  // the launcher starts the flight when every planner has them all (docs/mission.md "Phases").
+  s.OnHealth([this](Health& hh) { hh.Set("plan_writers", plans_in_.Matched()); });
   s.loop().Every(s.clock(), 0.1, [this] { Tick(); });
   if (plan_repeat_s_ > 0) s.loop().Every(s.clock(), plan_repeat_s_, [this] { Repeat(); });
 }

@@ -25,3 +25,11 @@ add_test(NAME container.soak_30_minutes
           ${PROJECT_SOURCE_DIR} 1800 --containers ${PROJECT_BINARY_DIR})
 set_tests_properties(container.soak_30_minutes PROPERTIES
   LABELS "soak;container;long_soak" TIMEOUT 3600 SKIP_RETURN_CODE 77 RESOURCE_LOCK podman)
+
+# The emulated mesh discovering through Discovery Servers, the primary killed and restarted
+# (issue 14, docs/deployment.md "Discovery Server"): nothing lost, estimates through the backup.
+add_test(NAME soak.discovery_server_loss
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/discovery_server_test.py ${MESHSENSE_BIN_DIR}
+          ${PROJECT_SOURCE_DIR} 150)
+set_tests_properties(soak.discovery_server_loss PROPERTIES
+  LABELS soak TIMEOUT 900 SKIP_RETURN_CODE 77)

@@ -12,6 +12,8 @@ import subprocess
 import sys
 import tempfile
 
+from soak_checks import Checks
+
 bin_dir, src, duration = sys.argv[1], sys.argv[2], float(sys.argv[3])
 opts = dict(zip(sys.argv[4::2], sys.argv[5::2]))
 containers = "--containers" in opts
@@ -46,11 +48,7 @@ print(" ".join(cmd), flush=True)
 p = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
 err = p.communicate(timeout=duration * 2 + 600)[1]
 print(err[-4000:])
-failures = []
-def check(ok, what):
-    print(("PASS: " if ok else "FAIL: ") + what)
-    if not ok:
-        failures.append(what)
+check = Checks()
 check(p.returncode == 0, f"meshsense-mission soak exited {p.returncode}")
 s = json.load(open(f"{out}/soak.json"))
 m = s["measurements"]
@@ -88,6 +86,8 @@ if duration >= 3600:
 check(s["faults_unrecovered"] == 0, f"faults recovered {s['faults_recovered']}, unrecovered {s['faults_unrecovered']} "
       f"(slowest {s['recovery_s_max']:.1f} s)")
 kinds = [f["fault"] for f in s["faults"]]
+# This soak discovers by unicast peers (the mission's default): `discovery` is not applicable
+# there; tests/soak/discovery_server_test.py kills the primary Discovery Server.
 if containers:
     check("kill" in kinds and "disconnect" in kinds, f"container kills and network disconnects injected ({kinds})")
     check(all(f.get("container") for f in s["faults"] if f["fault"] == "kill"), "every kill was a container kill")
@@ -106,4 +106,4 @@ print(json.dumps({k: s.get(k) for k in ("duration_s", "faults_injected", "faults
                                      "recovery_s_max", "containers", "restarts", "measurements",
                                      "max_estimate_gap_s", "failsafe_engagements", "rejected_inputs",
                                      "memory_slope_mb_per_h_max", "fusion_solve")}))
-sys.exit(1 if failures else 0)
+sys.exit(check.exit_code())
