@@ -7,7 +7,7 @@ BUILD=${MESHSENSE_BUILD_DIR:-$ROOT/build}
 # Debian packages the project needs, and why (README.md has the same list).
 MESHSENSE_PACKAGES=(
   build-essential cmake ninja-build pkg-config git   # toolchain
-  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools  # DDS middleware, IDL generator, discovery server
+  libfastrtps-dev libfastcdr-dev fastddsgen  # DDS middleware, IDL generator
   libeigen3-dev libceres-dev                         # linear algebra, batch least squares
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev  # config, CLI, logging, JSON
   libsystemd-dev systemd                             # sd_notify; systemd-analyze for unit checks
