@@ -10,8 +10,7 @@ DiscoveryNode::DiscoveryNode(Service& s) {
   const Config& c = s.section();
   dds::DdsOptions o = s.participant().options();
   o.discovery_server_id = c.GetInRange<int>("server_id", 0, 0, 255);
-  o.discovery_server_port =
-      c.GetInRange<uint16_t>("port", o.discovery_server_port, 1, 65535);
+  o.discovery_server_port = c.GetInRange<uint16_t>("port", o.discovery_server_port, 1, 65535);
   // A restarted server keeps its GUID and restarts its sequence numbers, which clients that still
   // hold the old instance discard: a lease shorter than an outage makes them drop it and connect
   // afresh (docs/deployment.md "Discovery Server"). 0: the profile's 300 s.

@@ -14,8 +14,8 @@
 #include <stdexcept>
 #include <thread>
 
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include "common/dds/endpoint.h"
 #include "common/dds/participant.h"
@@ -236,13 +236,14 @@ int RunDiscoveryTraffic(const DiscoveryTrafficFlags& f) {
   wait_until(f.startup_s + f.steady_s);
   std::map<uint32_t, Bytes> at_end;
   for (uint32_t id : ids) at_end[id] = ReadCounters(mesh, id);
-  const int running = static_cast<int>(
-      std::count_if(ids.begin(), ids.end(),
-                    [&](uint32_t id) { return sup.Running("node-" + std::to_string(id)); }));
+  const int running = static_cast<int>(std::count_if(ids.begin(), ids.end(), [&](uint32_t id) {
+    return sup.Running("node-" + std::to_string(id));
+  }));
   sup.StopAll();
 
-  json r = {{"mode", f.mode},         {"nodes", f.nodes},       {"participants_per_node", f.per_node},
-            {"startup_s", f.startup_s}, {"steady_s", f.steady_s}, {"probes_running", running}};
+  json r = {
+      {"mode", f.mode},           {"nodes", f.nodes},       {"participants_per_node", f.per_node},
+      {"startup_s", f.startup_s}, {"steady_s", f.steady_s}, {"probes_running", running}};
   auto per_min = [](uint64_t b, double s) { return static_cast<double>(b) * 60.0 / s; };
   double su_tx = 0, su_rx = 0, st_tx = 0, st_rx = 0, st_tx_max = 0, data_tx = 0;
   json nodes = json::array();

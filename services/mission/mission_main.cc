@@ -1,7 +1,8 @@
 // meshsense-mission: the main job (docs/contracts.md).
 //   meshsense-mission run  SCENARIO.yaml --out DIR [--speed X] [--mesh netns|ideal] [--seed S]
 //   meshsense-mission soak SCENARIO.yaml --out DIR --duration SECONDS [--faults
-//   kill,partition,discovery] [--seed S]
+//   kill,partition,disconnect,discovery] [--seed S] [--discovery server|peers]
+//   meshsense-mission discovery-traffic [--nodes N] [--participants P] [--discovery server|peers]
 
 #include <iostream>
 

@@ -79,8 +79,8 @@ TEST(DiscoveryServer, ClientsFindEachOtherThroughTheBackupWhileThePrimaryIsDown)
   uint32_t seq = 1;
   ASSERT_TRUE(Eventually([&] { return Delivered(w, rb, ++seq); }, 10));
   // Each server knows the other and both clients.
-  EXPECT_TRUE(Eventually([&] { return primary->Participants() >= 3 && backup.Participants() >= 3; },
-                         20))
+  EXPECT_TRUE(
+      Eventually([&] { return primary->Participants() >= 3 && backup.Participants() >= 3; }, 20))
       << primary->Participants() << " / " << backup.Participants();
 
   primary.reset();  // the primary is lost
@@ -106,7 +106,7 @@ TEST(DiscoveryServer, ClientsFindEachOtherThroughTheBackupWhileThePrimaryIsDown)
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   RecordProperty("primary_reconnect_s", std::to_string(reconnect_s));
   std::printf("restarted primary knew all 4 participants after %.2f s\n", reconnect_s);
-  EXPECT_TRUE(Eventually([&] { return Delivered(w, rb, ++seq) ; }, 10));
+  EXPECT_TRUE(Eventually([&] { return Delivered(w, rb, ++seq); }, 10));
 }
 
 TEST(DiscoveryServer, AServerNeedsTheAddressItListensOn) {
