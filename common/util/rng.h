@@ -1,8 +1,8 @@
 #pragma once
-/// The one random number generator of the project's math (estimation, planning, the lab): xoshiro256**
-/// seeded through splitmix64, with uniform and normal variates computed here rather than by
-/// <random>'s distributions, so a seed gives the same stream with every standard library. Not for
-/// cryptography.
+/// The one random number generator of the project's math (estimation, planning, the lab):
+/// xoshiro256** seeded through splitmix64, with uniform and normal variates computed here rather
+/// than by <random>'s distributions, so a seed gives the same stream with every standard library.
+/// Not for cryptography.
 
 #include <cmath>
 #include <cstdint>
