@@ -39,13 +39,10 @@ DdsOptions DdsOptions::FromConfig(const Config& c) {
   o.interface_wait_s = c.GetInRange<double>("interface_wait_s", o.interface_wait_s, 0.0, 600.0);
   o.discovery_server = c.Get<std::string>("discovery_server", "");
   o.discovery_server_backup = c.Get<std::string>("discovery_server_backup", "");
-  o.discovery_server_id = c.GetInRange<int>("discovery_server_id", -1, -1, 255);
+  // The servers' port when an address names none. Being a server is meshsense-discovery's
+  // `discovery:` section, not a `dds:` key any service could set.
   o.discovery_server_port =
       c.GetInRange<uint16_t>("discovery_server_port", o.discovery_server_port, 1, 65535);
-  o.discovery_server_lease_s =
-      c.GetInRange<double>("discovery_server_lease_s", o.discovery_server_lease_s, 0.0, 3600.0);
-  if (o.discovery_server_id >= 0 && o.interfaces.empty())
-    c.Fail("discovery_server_id", "needs `interfaces`: the address the server listens on");
   o.max_initial_peers = c.GetInRange<uint32_t>("max_initial_peers", 48, 1, 120);
   auto s = c.Section("security");
   o.security_ca = s.Get<std::string>("ca", "");
