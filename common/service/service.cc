@@ -20,9 +20,9 @@ namespace meshsense {
 
 namespace {
 
-const char* const kServiceSections[] = {"ingest",  "fusion", "planner", "linkmon",
-                                        "record",  "replay", "gateway", "sim",
-                                        "mission", "probe",  "console", "discovery"};
+const char* const kServiceSections[] = {"ingest",  "fusion",    "planner", "linkmon", "record",
+                                        "replay",  "gateway",   "sim",     "mission", "probe",
+                                        "console", "discovery", "node"};
 
 uint64_t ResidentBytes() {
   std::ifstream statm("/proc/self/statm");

@@ -149,6 +149,13 @@ void FindUnread(const YAML::Node& node, const std::string& path, const std::set<
 }
 }  // namespace
 
+std::vector<std::string> Config::Keys() const {
+  std::vector<std::string> keys;
+  if (node_.IsMap())
+    for (const auto& kv : node_) keys.push_back(KeyName(kv.first));
+  return keys;
+}
+
 void Config::Skip(const std::string& key) const {
   MarkRead(key);
   auto n = Find(key);

@@ -33,6 +33,8 @@ class Config {
   static Config Empty(const std::string& name = "<defaults>");
 
   bool Has(const std::string& key) const;
+  /// The keys of this mapping, in file order (reads nothing).
+  std::vector<std::string> Keys() const;
   /// The value at key, or fallback when absent. Throws ConfigError when present but of the wrong
   /// type.
   template <class T>

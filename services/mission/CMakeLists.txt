@@ -1,7 +1,7 @@
 meshsense_executable(meshsense-mission
-  SOURCES mission_main.cc mission.cc supervisor.cc observer.cc report.cc containers.cc
+  SOURCES mission_main.cc mission.cc observer.cc report.cc containers.cc
           discovery_traffic.cc
-  DEPS meshsense::dds meshsense::io meshsense::service meshsense::netns meshsense::mesh
+  DEPS meshsense::dds meshsense::io meshsense::service meshsense::netns meshsense::mesh meshsense::process
        meshsense::sim_core
        meshsense::console_core
        CLI11::CLI11 nlohmann_json::nlohmann_json yaml-cpp)

@@ -22,12 +22,14 @@
 #include "common/dds/topics.h"
 #include "common/netns/command.h"
 #include "common/netns/mesh.h"
-#include "supervisor.h"
+#include "common/process/supervisor.h"
 
 namespace meshsense::mission {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
+using process::ProcessSpec;
+using process::Supervisor;
 
 namespace {
 

@@ -27,6 +27,7 @@
 #include "common/netns/command.h"
 #include "common/netns/forward.h"
 #include "common/netns/mesh.h"
+#include "common/process/supervisor.h"
 #include "common/service/notify_listener.h"
 #include "common/util/clock.h"
 #include "containers.h"
@@ -34,12 +35,14 @@
 #include "report.h"
 #include "services/console/console_core.h"
 #include "services/sim/scenario.h"
-#include "supervisor.h"
 
 namespace meshsense::mission {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
+using process::MonotonicS;
+using process::ProcessSpec;
+using process::Supervisor;
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "supervisor.h"
+#include "common/process/supervisor.h"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -17,7 +17,7 @@
 
 extern char** environ;
 
-namespace meshsense::mission {
+namespace meshsense::process {
 
 double MonotonicS() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -28,7 +28,9 @@ Supervisor::Supervisor(std::string log_dir) : log_dir_(std::move(log_dir)) {}
 Supervisor::~Supervisor() { StopAll(2.0); }
 
 void Supervisor::Spawn(Proc& p) {
-  const std::string log = log_dir_ + "/" + p.spec.name + ".log";
+  // An empty log directory: the child writes to this process's own stdout and stderr (a
+  // container's log, meshsense-node); otherwise to <log_dir>/<name>.log.
+  const std::string log = log_dir_.empty() ? "" : log_dir_ + "/" + p.spec.name + ".log";
   std::vector<std::string> envs;
   for (char** e = environ; *e; ++e) {
     std::string kv = *e;
@@ -40,12 +42,14 @@ void Supervisor::Spawn(Proc& p) {
   av.push_back(nullptr);
   for (auto& e : envs) ev.push_back(e.data());
   ev.push_back(nullptr);
-  const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error("cannot open log " + log + ": " + std::strerror(errno));
+  const int fd =
+      log.empty() ? -1 : open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (!log.empty() && fd < 0)
+    throw std::runtime_error("cannot open log " + log + ": " + std::strerror(errno));
   const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) {
-    close(fd);
+    if (fd >= 0) close(fd);
     throw std::runtime_error("fork failed: " + std::string(std::strerror(errno)));
   }
   if (pid == 0) {
@@ -56,15 +60,17 @@ void Supervisor::Spawn(Proc& p) {
     sigemptyset(&none);
     sigprocmask(SIG_SETMASK, &none, nullptr);
     signal(SIGPIPE, SIG_DFL);
-    dup2(fd, 1);
-    dup2(fd, 2);
+    if (fd >= 0) {
+      dup2(fd, 1);
+      dup2(fd, 2);
+    }
     const int devnull = open("/dev/null", O_RDONLY);
     if (devnull >= 0) dup2(devnull, 0);
     execvpe(av[0], av.data(), ev.data());
     dprintf(2, "cannot execute %s: %s\n", av[0], std::strerror(errno));
     _exit(127);
   }
-  close(fd);
+  if (fd >= 0) close(fd);
   setpgid(pid, pid);  // (also here: no race with the first signal)
   p.pid = pid;
   p.started_s = MonotonicS();
@@ -191,4 +197,4 @@ std::map<std::string, int> Supervisor::RestartsByName() const {
   return m;
 }
 
-}  // namespace meshsense::mission
+}  // namespace meshsense::process

@@ -1,7 +1,8 @@
 #pragma once
-// Starts every service of a mission as its own process and keeps it running as systemd would
-// (Restart=on-failure with backoff), with its output in a log file. Children die with the
-// launcher (PR_SET_PDEATHSIG), so a killed launcher leaks no process.
+// Starts processes and keeps them running as systemd would (Restart=on-failure with backoff), with
+// their output in log files or inherited: every process of a mission (meshsense-mission) and the
+// services of one node in a container (meshsense-node). Children die with the supervisor
+// (PR_SET_PDEATHSIG), so a killed supervisor leaks no process.
 
 #include <sys/types.h>
 
@@ -11,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace meshsense::mission {
+namespace meshsense::process {
 
 struct ProcessSpec {
   std::string name;               ///< "<node>-<service>", also the log file's name
@@ -22,6 +23,8 @@ struct ProcessSpec {
 
 class Supervisor {
  public:
+  /// Each child's output goes to `<log_dir>/<name>.log`, or, with an empty `log_dir`, to this
+  /// process's own stdout and stderr.
   explicit Supervisor(std::string log_dir);
   ~Supervisor();  ///< stops everything still running
 
@@ -71,4 +74,4 @@ class Supervisor {
 /// Seconds on the monotonic clock.
 double MonotonicS();
 
-}  // namespace meshsense::mission
+}  // namespace meshsense::process

@@ -1,0 +1,10 @@
+# Starting and supervising child processes as systemd would (Restart=on-failure with backoff):
+# used by meshsense-mission (every process of a mission) and meshsense-node (the services of one
+# node in one container).
+meshsense_library(process
+  SOURCES supervisor.cc
+  PUBLIC_DEPS spdlog::spdlog)
+
+meshsense_test(process_test
+  SOURCES test/supervisor_test.cc
+  DEPS meshsense::process)
