@@ -6,6 +6,7 @@
 #include <netinet/in.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
@@ -18,6 +19,8 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+
+#include "common/util/address.h"
 
 namespace meshsense::dds {
 
@@ -67,8 +70,10 @@ DdsOptions DdsOptions::FromConfig(const Config& c) {
     if (!o.security_crl.empty() && !std::filesystem::exists(o.security_crl))
       s.Fail("crl", "names a file that does not exist: " + o.security_crl);
   }
+  // An interface is an address or the subnet the node's address is in (assigned at start).
   for (const auto& a : o.interfaces)
-    if (!IPLocator::isIPv4(a)) c.Fail("interfaces", "'" + a + "' is not an IPv4 address");
+    if (!IPLocator::isIPv4(a) && !ParseSubnet(a))
+      c.Fail("interfaces", "'" + a + "' is neither an IPv4 address nor a subnet a.b.c.d/n");
   return o;
 }
 
@@ -315,22 +320,27 @@ uint32_t Participant::WriterNode(const eprosima::fastrtps::rtps::GUID_t& writer,
 }
 
 std::vector<std::string> InterfacesNotUp(const std::vector<std::string>& addresses) {
-  std::set<std::string> up;
-  struct ifaddrs* list = nullptr;
-  if (getifaddrs(&list) == 0) {
-    for (auto* i = list; i; i = i->ifa_next) {
-      if (!i->ifa_addr || i->ifa_addr->sa_family != AF_INET) continue;
-      if (!(i->ifa_flags & IFF_UP) || !(i->ifa_flags & IFF_RUNNING)) continue;
-      char buf[INET_ADDRSTRLEN] = {};
-      const auto* in = reinterpret_cast<const sockaddr_in*>(i->ifa_addr);
-      if (inet_ntop(AF_INET, &in->sin_addr, buf, sizeof buf)) up.insert(buf);
-    }
-    freeifaddrs(list);
-  }
   std::vector<std::string> missing;
-  for (const auto& a : addresses)
-    if (!up.count(a)) missing.push_back(a);
+  ResolveInterfaces(addresses, &missing);
   return missing;
+}
+
+std::vector<std::string> ResolveInterfaces(const std::vector<std::string>& interfaces,
+                                           std::vector<std::string>* missing) {
+  const std::vector<std::string> local = LocalIpv4Addresses();
+  std::vector<std::string> resolved;
+  missing->clear();
+  for (const auto& i : interfaces) {
+    const auto net = ParseSubnet(i);
+    const std::string address =
+        net ? AddressIn(*net, local)
+            : (std::find(local.begin(), local.end(), i) != local.end() ? i : "");
+    if (address.empty())
+      missing->push_back(i);
+    else
+      resolved.push_back(address);
+  }
+  return resolved;
 }
 
 Participant::Participant(const DdsOptions& options)
@@ -340,13 +350,16 @@ Participant::Participant(const DdsOptions& options)
   // radio link is down would stay deaf and mute for its whole life. So wait for the interfaces a
   // little, then fail: the service exits and its supervisor (systemd, meshsense-mission) starts
   // it again with backoff (docs/operations.md, "Started while the link was down").
+  // A subnet among the interfaces stands for this host's address in it (docs/deployment.md,
+  // "Addresses by subnet"): it is resolved here, once the interface is up.
   if (!options_.interfaces.empty()) {
     const auto deadline =
         std::chrono::steady_clock::now() + std::chrono::duration<double>(options_.interface_wait_s);
-    auto missing = InterfacesNotUp(options_.interfaces);
+    std::vector<std::string> missing;
+    auto resolved = ResolveInterfaces(options_.interfaces, &missing);
     while (!missing.empty() && std::chrono::steady_clock::now() < deadline) {
       std::this_thread::sleep_for(std::chrono::milliseconds(200));  // polling the interface state
-      missing = InterfacesNotUp(options_.interfaces);
+      resolved = ResolveInterfaces(options_.interfaces, &missing);
     }
     if (!missing.empty()) {
       std::string list;
@@ -355,6 +368,7 @@ Participant::Participant(const DdsOptions& options)
                                " is not on an interface that is up (waited " +
                                std::to_string(options_.interface_wait_s) + " s)");
     }
+    options_.interfaces = resolved;
   }
   auto qos = MakeParticipantQos(options_);
   // The listener only hears discovery (no status): readers' and writers' events stay theirs.

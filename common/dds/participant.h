@@ -42,11 +42,14 @@ struct DdsOptions {
   /// only to participants of this host that also run without UDP (Fast DDS 2.9 sends user data
   /// over UDP loopback whenever both transports are on, which costs a system call per sample).
   bool udp = true;
-  /// Replace the profile's UDP interfaces (whitelist and metatraffic locators); empty: keep.
+  /// Replace the profile's UDP interfaces (whitelist and metatraffic locators), each an address
+  /// or a subnet "a.b.c.d/n" standing for this host's address in it; empty: keep.
   std::vector<std::string> interfaces;
   /// How long a participant waits for its `interfaces` to be up before the constructor throws.
   double interface_wait_s = 5.0;
   /// Initial unicast discovery peers, "a.b.c.d" or "a.b.c.d:port"; empty: keep the profile's.
+  /// Name only hosts that exist: a packet to an address nobody answers ARP for waits in the
+  /// sending socket's buffer until resolution fails (docs/deployment.md, "Addresses by subnet").
   std::vector<std::string> peers;
   /// "a.b.c.d:port" of a Fast DDS Discovery Server (server id 0) to be a client of; empty: none.
   std::string discovery_server;
@@ -74,8 +77,13 @@ struct DdsOptions {
 /// The QoS file: $MESHSENSE_QOS_FILE, else installed share/meshsense/qos/meshsense.xml, else the
 /// source tree's deploy/qos/meshsense.xml.
 std::string DefaultProfilesFile();
-/// Those of `addresses` (IPv4) that are not on a network interface that is up and running.
+/// Those of `addresses` (IPv4 addresses or subnets) that are not (no address inside) on a network
+/// interface that is up and running.
 std::vector<std::string> InterfacesNotUp(const std::vector<std::string>& addresses);
+/// `interfaces` with every subnet replaced by this host's address in it; those not up (or with no
+/// address in the subnet) go to `missing` instead.
+std::vector<std::string> ResolveInterfaces(const std::vector<std::string>& interfaces,
+                                           std::vector<std::string>* missing);
 
 /// Loads a Fast DDS XML profiles file once per process; throws std::runtime_error when it fails.
 void LoadProfiles(const std::string& file);

@@ -1,72 +1,59 @@
-# Three-aircraft mission of deploy/scenarios/default.yaml in containers, mirroring the network
-# namespace soak of `meshsense-mission soak` (docs/mission.md), with perfect links and no faults.
-# The tested way to run the services in containers is `meshsense-mission --containers IMAGE`
-# (docs/containers.md); this file has not been brought up here (deploy/containers/README.md).
+# The three-aircraft mission of deploy/scenarios/default.yaml in containers, one per node: the
+# simulator, the ground station, its flight recorder and aircraft 1..3, on one internal network
+# without DNS. Perfect
+# links; faults by hand (deploy/containers/README.md). Brought up here with Debian 12's
+# podman-compose 1.0.3 by `ctest -R container.compose_3_aircraft` (tests/containers/).
 #
-#   deploy/containers/make-image                                    (localhost/meshsense:latest)
-#   docker compose -f deploy/containers/compose.yaml up             (or podman-compose, rootful)
-#   docker compose -f deploy/containers/compose.yaml down -v        (-v: fresh journals next time)
+#   deploy/containers/make-image                                   (localhost/meshsense:latest)
+#   podman network create --internal --disable-dns --subnet 198.18.100.0/24 \
+#     --ip-range 198.18.100.0/29 meshsense_mesh                    (then restore net.ipv4.ip_forward)
+#   export CONTAINERS_CONF=deploy/containers/containers.conf        (runc, no default ulimits)
+#   podman-compose -p meshsense -f deploy/containers/compose.yaml up -d
+#   podman logs -f meshsense_ground_1
+#   podman-compose -p meshsense -f deploy/containers/compose.yaml down -v   (-v: fresh journals)
 #
-# One container per node holds the node's network namespace and static address (ground,
-# aircraft-1..3; the sim is a single process and holds its own). Every service runs in its own
-# container inside its node's namespace (network_mode: service:<node>), as meshsense-mission runs
-# every service in its own PID and mount namespace inside its node's network namespace.
-
-name: meshsense
+# Every node container runs meshsense-node, which starts the node's services (those with a section
+# in its file) and restarts each one that exits, as systemd does on an aircraft; the engine
+# restarts the container if meshsense-node itself fails. No node has a fixed address: the network
+# hands out exactly six (--ip-range 198.18.100.0/29: .2 to .7, .1 is the bridge's), every node
+# binds to the one it got (`dds.interfaces: [198.18.100.0/24]`) and names all six as its peers.
+# Exactly six, because a peer address nobody answers ARP for stalls the sockets that send to it
+# (docs/deployment.md, "Addresses by subnet"). That is also what lets podman-compose 1.0.3 run
+# this file: it supports neither static addresses nor a container joining another's namespace.
 
 # The image of deploy/containers/make-image (FROM scratch: the installed build and its libraries);
-# no registry is needed or asked.
-x-image: &image
-  image: localhost/meshsense:latest
-  pull_policy: never
-
-# A node: holds the network namespace (the services join it). NET_ADMIN only so that nft can be run
-# in it by hand to drop links (README.md); nothing in the mission needs it.
+# no registry is needed or asked. MESHSENSE_IMAGE and MESHSENSE_NETWORK override the defaults
+# (the test uses its own of both).
 x-node: &node
-  <<: *image
-  command: ["sleep", "infinity"]
-  init: true
-  cap_add: [NET_ADMIN]
-  restart: unless-stopped
-
-# A service: restarted when it fails, like systemd's Restart=on-failure and the mission's
-# supervisor; SIGTERM then SIGKILL after 5 s, like TimeoutStopSec=5s and the mission's stop.
-# ipc: host: Fast DDS data sharing maps segments in /dev/shm between the participants of one node
-# (one host id), so they must see one /dev/shm (docs/containers.md, "Shared memory").
-x-service: &service
-  <<: *image
-  ipc: host
+  image: ${MESHSENSE_IMAGE:-localhost/meshsense:latest}
+  pull_policy: never
+  networks: [mesh]
   restart: on-failure
-  stop_grace_period: 5s
-  depends_on:
-    sim:
-      condition: service_healthy
+  stop_grace_period: 10s  # meshsense-node gives its services 5 s (node.stop_grace_s) of it
 
-# Made beforehand, internal and without DNS so that nothing is forwarded off the machine:
-#   podman network create --internal --disable-dns --subnet 198.18.100.0/24 meshsense_mesh
+# Made beforehand (see above): internal and without DNS, so that nothing leaves the machine.
 networks:
   mesh:
     external: true
-    name: meshsense_mesh
+    name: ${MESHSENSE_NETWORK:-meshsense_mesh}
 
 volumes:
   run: {}          # the sim's run directory: receiver/autopilot endpoints, truth log
   ground-data: {}  # fusion.journal
+  recordings: {}   # mission.mcap
   aircraft-1-data: {}
   aircraft-2-data: {}
   aircraft-3-data: {}
 
 services:
-  # The simulator: emulated autopilots and receivers, SimClock. Its address is the UDP autopilots'
-  # (--udp-host). Arguments as meshsense-mission passes them for `soak --duration 1800 --seed 1`:
-  # the flight plus the drain margin (60 s + 120 s), receivers off after the flight.
+  # The simulator: emulated autopilots and receivers, SimClock. The UDP autopilots bind to its
+  # address on the mesh (--udp-host names the subnet) and the run directory says which. Arguments
+  # as meshsense-mission passes them for `soak --duration 1800 --seed 1`: the flight plus the
+  # drain margin (60 s + 120 s), receivers off after the flight. It stops at the end: "no" restart.
   sim:
-    <<: *image
+    <<: *node
     hostname: sim
-    ipc: host
-    networks:
-      mesh:
-        ipv4_address: 198.18.100.2
+    restart: "no"
     volumes:
       - ./config:/etc/meshsense:ro
       - run:/run/meshsense-sim
@@ -81,90 +68,56 @@ services:
         rm -f /run/meshsense-sim/endpoints.json /run/meshsense-sim/*.udp
         exec meshsense-sim --config /etc/meshsense/sim.yaml --node-id 999 \
           --scenario /usr/local/share/meshsense/scenarios/default.yaml \
-          --run-dir /run/meshsense-sim --udp-host 198.18.100.2 \
-          --speed 1 --seed 1 --duration 1980 --receivers-off-after 1800
-    # endpoints.json is written once every endpoint exists, before READY (docs/scenarios.md).
-    healthcheck:
-      test: ["CMD", "test", "-s", "/run/meshsense-sim/endpoints.json"]
-      interval: 1s
-      timeout: 1s
-      retries: 60
-    restart: "no"
-    stop_grace_period: 5s
+          --run-dir /run/meshsense-sim --udp-host 198.18.100.0/24 \
+          --speed ${MESHSENSE_SPEED:-1} --seed 1 --duration 1980 --receivers-off-after 1800
 
-  # Node 0: the ground station.
+  # Node 0, the ground station: fusion and the link monitor.
   ground:
     <<: *node
     hostname: ground
-    networks:
-      mesh:
-        ipv4_address: 198.18.100.10
-  ground-fusion:
-    <<: *service
-    network_mode: "service:ground"
+    depends_on: [sim]
     volumes:
       - ./config:/etc/meshsense:ro
       - ground-data:/var/lib/meshsense
-    command: ["meshsense-fusion", "--config", "/etc/meshsense/node-0.yaml", "--node-id", "0"]
-  ground-linkmon:
-    <<: *service
-    network_mode: "service:ground"
+    command: ["meshsense-node", "--config", "/etc/meshsense/node-0.yaml"]
+
+  # The ground station's flight recorder: every topic to recordings/mission.mcap, closed and
+  # indexed when the container stops (meshsense-node passes SIGTERM on, then waits 5 s).
+  recorder:
+    <<: *node
+    hostname: recorder
+    depends_on: [sim]
     volumes:
       - ./config:/etc/meshsense:ro
-    command: ["meshsense-linkmon", "--config", "/etc/meshsense/node-0.yaml", "--node-id", "0"]
+      - recordings:/var/lib/meshsense/recordings
+    command: ["meshsense-node", "--config", "/etc/meshsense/recorder.yaml"]
 
-  # Aircraft 1: serial (MAVLink over a pseudo-terminal) autopilot.
+  # Aircraft 1: serial (MAVLink over a pseudo-terminal) autopilot. Gateway, ingest, planner, link
+  # monitor. Until the sim's endpoints exist the gateway and ingest exit and meshsense-node starts
+  # them again (backoff 0.5 s doubling to 8 s).
   aircraft-1:
     <<: *node
     hostname: aircraft-1
-    networks:
-      mesh:
-        ipv4_address: 198.18.100.11
-  aircraft-1-gateway:
-    <<: *service
-    network_mode: "service:aircraft-1"
-    volumes:
-      - ./config:/etc/meshsense:ro
-      - run:/run/meshsense-sim
-      - /dev/pts:/dev/pts
-    command: ["meshsense-gateway", "--config", "/etc/meshsense/node-1.yaml", "--node-id", "1"]
-  aircraft-1-ingest:
-    <<: *service
-    network_mode: "service:aircraft-1"
+    depends_on: [sim]
     volumes:
       - ./config:/etc/meshsense:ro
       - run:/run/meshsense-sim
       - /dev/pts:/dev/pts
       - aircraft-1-data:/var/lib/meshsense
-    command: ["meshsense-ingest", "--config", "/etc/meshsense/node-1.yaml", "--node-id", "1"]
-  aircraft-1-planner:
-    <<: *service
-    network_mode: "service:aircraft-1"
-    volumes:
-      - ./config:/etc/meshsense:ro
-    command: ["meshsense-planner", "--config", "/etc/meshsense/node-1.yaml", "--node-id", "1"]
-  aircraft-1-linkmon:
-    <<: *service
-    network_mode: "service:aircraft-1"
-    volumes:
-      - ./config:/etc/meshsense:ro
-    command: ["meshsense-linkmon", "--config", "/etc/meshsense/node-1.yaml", "--node-id", "1"]
+    command: ["meshsense-node", "--config", "/etc/meshsense/node-1.yaml"]
 
-  # Aircraft 2: UDP (MAVLink) autopilot on the sim's address, port chosen by the sim.
+  # Aircraft 2: UDP (MAVLink) autopilot at the sim's address, port chosen by the sim. The sim
+  # writes "address:port" to aircraft-2-autopilot.udp; it goes into gateway.udp.remote
+  # (placeholder @SIM_UDP_AIRCRAFT_2@ in node-2.yaml) before the node starts ($$: a literal $).
   aircraft-2:
     <<: *node
     hostname: aircraft-2
-    networks:
-      mesh:
-        ipv4_address: 198.18.100.12
-  aircraft-2-gateway:
-    <<: *service
-    network_mode: "service:aircraft-2"
+    depends_on: [sim]
     volumes:
       - ./config:/etc/meshsense:ro
       - run:/run/meshsense-sim
-    # The sim writes "198.18.100.2:<port>" to aircraft-2-autopilot.udp before it is healthy; put it
-    # into gateway.udp.remote ($$: a literal $ for compose).
+      - /dev/pts:/dev/pts
+      - aircraft-2-data:/var/lib/meshsense
     command:
       - sh
       - -ec
@@ -172,61 +125,16 @@ services:
         f=/run/meshsense-sim/aircraft-2-autopilot.udp
         while [ ! -s "$$f" ]; do sleep 0.2; done
         sed "s|@SIM_UDP_AIRCRAFT_2@|$$(cat "$$f")|" /etc/meshsense/node-2.yaml > /tmp/node-2.yaml
-        exec meshsense-gateway --config /tmp/node-2.yaml --node-id 2
-  aircraft-2-ingest:
-    <<: *service
-    network_mode: "service:aircraft-2"
-    volumes:
-      - ./config:/etc/meshsense:ro
-      - run:/run/meshsense-sim
-      - /dev/pts:/dev/pts
-      - aircraft-2-data:/var/lib/meshsense
-    command: ["meshsense-ingest", "--config", "/etc/meshsense/node-2.yaml", "--node-id", "2"]
-  aircraft-2-planner:
-    <<: *service
-    network_mode: "service:aircraft-2"
-    volumes:
-      - ./config:/etc/meshsense:ro
-    command: ["meshsense-planner", "--config", "/etc/meshsense/node-2.yaml", "--node-id", "2"]
-  aircraft-2-linkmon:
-    <<: *service
-    network_mode: "service:aircraft-2"
-    volumes:
-      - ./config:/etc/meshsense:ro
-    command: ["meshsense-linkmon", "--config", "/etc/meshsense/node-2.yaml", "--node-id", "2"]
+        exec meshsense-node --config /tmp/node-2.yaml
 
   # Aircraft 3: CAN autopilot over the sim's Unix seqpacket socket in the run directory.
   aircraft-3:
     <<: *node
     hostname: aircraft-3
-    networks:
-      mesh:
-        ipv4_address: 198.18.100.13
-  aircraft-3-gateway:
-    <<: *service
-    network_mode: "service:aircraft-3"
-    volumes:
-      - ./config:/etc/meshsense:ro
-      - run:/run/meshsense-sim
-    command: ["meshsense-gateway", "--config", "/etc/meshsense/node-3.yaml", "--node-id", "3"]
-  aircraft-3-ingest:
-    <<: *service
-    network_mode: "service:aircraft-3"
+    depends_on: [sim]
     volumes:
       - ./config:/etc/meshsense:ro
       - run:/run/meshsense-sim
       - /dev/pts:/dev/pts
       - aircraft-3-data:/var/lib/meshsense
-    command: ["meshsense-ingest", "--config", "/etc/meshsense/node-3.yaml", "--node-id", "3"]
-  aircraft-3-planner:
-    <<: *service
-    network_mode: "service:aircraft-3"
-    volumes:
-      - ./config:/etc/meshsense:ro
-    command: ["meshsense-planner", "--config", "/etc/meshsense/node-3.yaml", "--node-id", "3"]
-  aircraft-3-linkmon:
-    <<: *service
-    network_mode: "service:aircraft-3"
-    volumes:
-      - ./config:/etc/meshsense:ro
-    command: ["meshsense-linkmon", "--config", "/etc/meshsense/node-3.yaml", "--node-id", "3"]
+    command: ["meshsense-node", "--config", "/etc/meshsense/node-3.yaml"]

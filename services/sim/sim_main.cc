@@ -25,8 +25,10 @@ int main(int argc, char** argv) {
         app.add_option(
             "--receivers-off-after", flags.receivers_off_after_s,
             "sim seconds after which the emulated receivers fall silent (default: never)");
-        app.add_option("--udp-host", flags.udp_host,
-                       "address the emulated UDP autopilots bind to (default 127.0.0.1)");
+        app.add_option(
+            "--udp-host", flags.udp_host,
+            "address the emulated UDP autopilots bind to, or a subnet a.b.c.d/n for this host's "
+            "address in it (default 127.0.0.1)");
         app.add_option("--hold-until", flags.hold_until,
                        "hold the clock at the start until this file exists (default: no hold)");
       },

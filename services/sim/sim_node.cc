@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/models/link.h"
+#include "common/util/address.h"
 #include "common/util/thread.h"
 
 namespace meshsense::sim {
@@ -107,6 +108,14 @@ std::string Abs(const std::string& p) {
 
 SimNode::SimNode(Service& s, const SimFlags& flags)
     : s_(s), flags_(flags), clock_writer_(s.participant()) {
+  // --udp-host may name the subnet this host's address is in (docs/deployment.md, "Addresses by
+  // subnet"): the UDP autopilots bind to that address, and the run directory says which.
+  if (auto net = ParseSubnet(flags_.udp_host)) {
+    const std::string address = AddressIn(*net, LocalIpv4Addresses());
+    if (address.empty())
+      throw std::runtime_error("--udp-host " + flags_.udp_host + ": no address of this host in it");
+    flags_.udp_host = address;
+  }
   const Config& c = s.section();
   if (c.Get<bool>("publish_truth", true)) {
     try {

@@ -33,3 +33,13 @@ add_test(NAME soak.discovery_server_loss
           ${PROJECT_SOURCE_DIR} 150)
 set_tests_properties(soak.discovery_server_loss PROPERTIES
   LABELS soak TIMEOUT 900 SKIP_RETURN_CODE 77)
+
+# deploy/containers/compose.yaml with podman-compose, one container per node, with a service
+# killed, a container crashed, one stopped and started, one disconnected from the mesh network
+# (issue 14, docs/containers.md "One container per node"). Skipped, saying why, where podman or
+# podman-compose cannot run.
+add_test(NAME container.compose_3_aircraft
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/compose_test.py ${MESHSENSE_BIN_DIR}
+          ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties(container.compose_3_aircraft PROPERTIES
+  LABELS "container" TIMEOUT 900 SKIP_RETURN_CODE 77 RESOURCE_LOCK podman)

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
@@ -130,6 +131,50 @@ TEST(QosProfiles, ParticipantRefusesAnInterfaceThatIsNotUp) {
   }
   o.interfaces = {"127.0.0.1"};
   EXPECT_NO_THROW(Participant p2(o));
+}
+
+// Addresses by subnet (docs/deployment.md): a node whose address is assigned at start names the
+// subnet it is in, and binds to its address there.
+TEST(QosProfiles, AnInterfaceSubnetIsOurAddressInIt) {
+  std::vector<std::string> missing;
+  EXPECT_EQ(ResolveInterfaces({"127.0.0.0/8", "127.0.0.1"}, &missing),
+            (std::vector<std::string>{"127.0.0.1", "127.0.0.1"}));
+  EXPECT_TRUE(missing.empty());
+  EXPECT_TRUE(ResolveInterfaces({"198.18.254.0/24"}, &missing).empty());
+  EXPECT_EQ(missing, std::vector<std::string>{"198.18.254.0/24"});
+  EXPECT_EQ(InterfacesNotUp({"127.0.0.0/8", "198.18.254.0/24"}),
+            std::vector<std::string>{"198.18.254.0/24"});
+  DdsOptions o;
+  o.profiles_file = QosFile();
+  o.shm = false;
+  o.interfaces = {"127.0.0.0/8"};
+  o.domain_id = 202;
+  o.interface_wait_s = 0.0;
+  EXPECT_NO_THROW(Participant p(o));
+  // With no address of ours in it, the participant refuses to start, naming the subnet.
+  o.interfaces = {"198.18.254.0/24"};
+  try {
+    Participant p(o);
+    FAIL() << "created a participant with no address in its interface subnet";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("198.18.254.0/24"), std::string::npos) << e.what();
+  }
+}
+
+TEST(QosProfiles, AnInterfaceThatIsNeitherAnAddressNorASubnetIsAConfigError) {
+  auto error = [](const std::string& yaml) -> std::string {
+    try {
+      DdsOptions::FromConfig(Config::FromString(yaml, "node.yaml"));
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(error("interfaces: [198.18.100.0/24, 198.18.0.1]\n"), "");
+  for (const char* bad : {"198.18.100.5/24", "198.18.100.0/33", "eth0"})
+    EXPECT_NE(error(std::string("interfaces: [") + bad + "]\n").find("neither an IPv4 address"),
+              std::string::npos)
+        << bad;
 }
 
 }  // namespace
