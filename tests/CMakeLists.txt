@@ -1,7 +1,7 @@
 # Integration (several real processes) and soak tests; unit tests live beside the code.
 meshsense_library(test_support
   SOURCES support/process.cc
-  PUBLIC_DEPS Threads::Threads meshsense::service)
+  PUBLIC_DEPS Threads::Threads meshsense::service meshsense::process)
 target_compile_definitions(meshsense_test_support PRIVATE MESHSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_subdirectory(integration)
 add_subdirectory(fuzz)

@@ -2,9 +2,9 @@
 # used by meshsense-mission (every process of a mission) and meshsense-node (the services of one
 # node in one container).
 meshsense_library(process
-  SOURCES supervisor.cc
+  SOURCES spawn.cc supervisor.cc
   PUBLIC_DEPS spdlog::spdlog)
 
 meshsense_test(process_test
-  SOURCES test/supervisor_test.cc
+  SOURCES test/supervisor_test.cc test/spawn_test.cc
   DEPS meshsense::process)

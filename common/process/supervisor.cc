@@ -1,27 +1,14 @@
 #include "common/process/supervisor.h"
 
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
-#include <chrono>
-#include <cstring>
 #include <stdexcept>
-#include <thread>
 
 #include <spdlog/spdlog.h>
 
-extern char** environ;
-
 namespace meshsense::process {
-
-double MonotonicS() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 Supervisor::Supervisor(std::string log_dir) : log_dir_(std::move(log_dir)) {}
 
@@ -29,50 +16,15 @@ Supervisor::~Supervisor() { StopAll(2.0); }
 
 void Supervisor::Spawn(Proc& p) {
   // An empty log directory: the child writes to this process's own stdout and stderr (a
-  // container's log, meshsense-node); otherwise to <log_dir>/<name>.log.
-  const std::string log = log_dir_.empty() ? "" : log_dir_ + "/" + p.spec.name + ".log";
-  std::vector<std::string> envs;
-  for (char** e = environ; *e; ++e) {
-    std::string kv = *e;
-    if (!p.spec.env.count(kv.substr(0, kv.find('=')))) envs.push_back(kv);
-  }
-  for (const auto& [k, v] : p.spec.env) envs.push_back(k + "=" + v);
-  std::vector<char*> av, ev;
-  for (auto& a : p.spec.argv) av.push_back(a.data());
-  av.push_back(nullptr);
-  for (auto& e : envs) ev.push_back(e.data());
-  ev.push_back(nullptr);
-  const int fd =
-      log.empty() ? -1 : open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-  if (!log.empty() && fd < 0)
-    throw std::runtime_error("cannot open log " + log + ": " + std::strerror(errno));
-  const pid_t parent = getpid();
-  const pid_t pid = fork();
-  if (pid < 0) {
-    if (fd >= 0) close(fd);
-    throw std::runtime_error("fork failed: " + std::string(std::strerror(errno)));
-  }
-  if (pid == 0) {
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (getppid() != parent) _exit(127);
-    setpgid(0, 0);  // its own process group: signals reach a wrapper (unshare) and its child
-    sigset_t none;
-    sigemptyset(&none);
-    sigprocmask(SIG_SETMASK, &none, nullptr);
-    signal(SIGPIPE, SIG_DFL);
-    if (fd >= 0) {
-      dup2(fd, 1);
-      dup2(fd, 2);
-    }
-    const int devnull = open("/dev/null", O_RDONLY);
-    if (devnull >= 0) dup2(devnull, 0);
-    execvpe(av[0], av.data(), ev.data());
-    dprintf(2, "cannot execute %s: %s\n", av[0], std::strerror(errno));
-    _exit(127);
-  }
-  if (fd >= 0) close(fd);
-  setpgid(pid, pid);  // (also here: no race with the first signal)
-  p.pid = pid;
+  // container's log, meshsense-node); otherwise both go to <log_dir>/<name>.log, appended.
+  SpawnOptions o;
+  o.env = p.spec.env;
+  if (!log_dir_.empty()) o.stdout_path = o.stderr_path = log_dir_ + "/" + p.spec.name + ".log";
+  o.append = true;
+  o.own_process_group = true;  // signals reach a wrapper (unshare, podman) and its child
+  o.die_with_parent = true;    // a killed supervisor leaks no process
+  o.search_path = true;
+  p.pid = process::Spawn(p.spec.argv, o);
   p.started_s = MonotonicS();
 }
 
@@ -89,7 +41,7 @@ void Supervisor::Poll() {
     if (p.pid > 0) {
       int status = 0;
       if (waitpid(p.pid, &status, WNOHANG) == p.pid) {
-        const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        const int code = ExitCode(status);
         if (on_exit) on_exit(p.spec.name, code);
         p.pid = -1;
         if (p.wanted && p.spec.restart) {
@@ -117,16 +69,7 @@ void Supervisor::Poll() {
 }
 
 namespace {
-bool WaitGone(pid_t pid, double timeout_s) {
-  const double end = MonotonicS() + timeout_s;
-  while (MonotonicS() < end) {
-    int status = 0;
-    const pid_t r = waitpid(pid, &status, WNOHANG);
-    if (r == pid || (r < 0 && errno == ECHILD)) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));  // bounded wait for a child's exit
-  }
-  return false;
-}
+bool WaitGone(pid_t pid, double timeout_s) { return WaitExit(pid, timeout_s).has_value(); }
 }  // namespace
 
 void Supervisor::Stop(const std::string& name, double grace_s) {

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "common/process/spawn.h"
+
 namespace meshsense::process {
 
 struct ProcessSpec {
@@ -28,7 +30,8 @@ class Supervisor {
   explicit Supervisor(std::string log_dir);
   ~Supervisor();  ///< stops everything still running
 
-  /// Starts a process now (throws std::runtime_error if it cannot be started).
+  /// Starts a process now (throws std::runtime_error if it cannot be started: a log that cannot
+  /// be opened, a program that cannot be executed). A restart that fails is retried with backoff.
   void Start(const ProcessSpec& spec);
   /// Reaps exited children and restarts those that should run (backoff 0.5 s doubling to 8 s,
   /// reset after 30 s of running). Call often.
@@ -70,8 +73,5 @@ class Supervisor {
   std::vector<Proc> procs_;
   int restarts_ = 0;
 };
-
-/// Seconds on the monotonic clock.
-double MonotonicS();
 
 }  // namespace meshsense::process

@@ -16,7 +16,6 @@
 
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <sys/wait.h>
@@ -45,10 +44,9 @@
 #include "common/dds/loop.h"
 #include "common/io/serial.h"
 #include "common/models/rssi.h"
+#include "common/process/spawn.h"
 #include "common/util/clock.h"
 #include "common/util/units.h"
-
-extern char** environ;
 
 namespace meshsense::ping {
 
@@ -92,23 +90,10 @@ class Child {
     std::strncpy(addr.sun_path, sock.c_str(), sizeof(addr.sun_path) - 1);
     if (fd_ < 0 || bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0)
       throw std::runtime_error("cannot bind a notify socket at " + sock);
-    std::vector<std::string> env;
-    for (char** e = environ; *e; ++e)
-      if (std::strncmp(*e, "NOTIFY_SOCKET=", 14) != 0) env.emplace_back(*e);
-    env.push_back("NOTIFY_SOCKET=" + sock);
-    std::vector<std::string> args = {binary, "--config", config};
-    std::vector<char*> av, ev;
-    for (auto& a : args) av.push_back(a.data());
-    av.push_back(nullptr);
-    for (auto& e : env) ev.push_back(e.data());
-    ev.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    const int rc = posix_spawn(&pid_, binary.c_str(), &fa, nullptr, av.data(), ev.data());
-    posix_spawn_file_actions_destroy(&fa);
-    if (rc != 0) throw std::runtime_error("cannot start " + binary + ": " + std::strerror(rc));
+    process::SpawnOptions o;
+    o.env["NOTIFY_SOCKET"] = sock;
+    o.stdout_path = o.stderr_path = log_;
+    pid_ = process::Spawn({binary, "--config", config}, o);
   }
   ~Child() {
     Stop();

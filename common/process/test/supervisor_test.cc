@@ -87,15 +87,36 @@ TEST_F(SupervisorTest, StopAllTerminatesAndKillsWhatIgnoresTheTerminationSignal)
   EXPECT_EQ(sup.restarts(), 0);
 }
 
-TEST_F(SupervisorTest, AProgramThatCannotBeExecutedExitsWith127AndSaysWhyInItsLog) {
+TEST_F(SupervisorTest, AProgramThatCannotBeExecutedIsAnErrorNamingItAndItsReason) {
   Supervisor sup(dir_.string());
-  int code = -1;
-  sup.on_exit = [&](const std::string&, int c) { code = c; };
-  sup.Start({"missing", {"/nonexistent/meshsense-nothing"}, {}, false});
-  ASSERT_TRUE(PollUntil(sup, [&] { return code >= 0; }));
-  EXPECT_EQ(code, 127);
-  EXPECT_NE(Read("missing.log").find("cannot execute /nonexistent/meshsense-nothing"),
-            std::string::npos);
+  try {
+    sup.Start({"missing", {"/nonexistent/meshsense-nothing"}, {}, true});
+    FAIL() << "started a program that does not exist";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/meshsense-nothing"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("No such file"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(sup.started(), 0);
+  // Not executable, found in PATH or not: the same.
+  EXPECT_THROW(sup.Start({"dir", {dir_.string()}, {}, true}), std::runtime_error);
+  EXPECT_THROW(sup.Start({"nameless", {"meshsense-no-such-program"}, {}, true}),
+               std::runtime_error);
+}
+
+TEST_F(SupervisorTest, ALogThatCannotBeOpenedIsAnError) {
+  Supervisor sup((dir_ / "no" / "such" / "dir").string());
+  EXPECT_THROW(sup.Start({"x", {"/bin/true"}, {}, false}), std::runtime_error);
+}
+
+TEST_F(SupervisorTest, ALogIsAppendedToAcrossRestartsAndStdinIsEmpty) {
+  Supervisor sup(dir_.string());
+  int exits = 0;
+  sup.on_exit = [&](const std::string&, int) { ++exits; };
+  // `cat` reads stdin: from /dev/null it ends at once, with nothing to copy.
+  sup.Start({"twice", {"/bin/sh", "-c", "cat; echo run"}, {}, true});
+  ASSERT_TRUE(PollUntil(sup, [&] { return exits >= 2; }));
+  sup.StopAll(1.0);
+  EXPECT_EQ(Read("twice.log").substr(0, 8), "run\nrun\n");
 }
 
 TEST_F(SupervisorTest, WithoutALogDirectoryTheChildWritesWhereTheSupervisorDoes) {
