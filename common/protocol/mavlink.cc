@@ -21,185 +21,132 @@ uint16_t Crc(const uint8_t* data, size_t n, uint16_t crc) {
 
 // ---- messages -------------------------------------------------------------------------------
 
-void Heartbeat::Pack(uint8_t* p) const {
-  PutU32(p + 0, custom_mode);
-  PutU8(p + 4, type);
-  PutU8(p + 5, autopilot);
-  PutU8(p + 6, base_mode);
-  PutU8(p + 7, system_status);
-  PutU8(p + 8, mavlink_version);
+// Each message's wire layout, once: (offset, field) in MAVLink's order, extensions last. Pack and
+// Unpack both walk it (PackFields, UnpackFields below), so the two can never disagree.
+
+namespace {
+
+template <class V>
+void Layout(Heartbeat& m, V&& v) {
+  v(0, m.custom_mode);
+  v(4, m.type);
+  v(5, m.autopilot);
+  v(6, m.base_mode);
+  v(7, m.system_status);
+  v(8, m.mavlink_version);
 }
-Heartbeat Heartbeat::Unpack(const uint8_t* p) {
-  Heartbeat m;
-  m.custom_mode = GetU32(p + 0);
-  m.type = GetU8(p + 4);
-  m.autopilot = GetU8(p + 5);
-  m.base_mode = GetU8(p + 6);
-  m.system_status = GetU8(p + 7);
-  m.mavlink_version = GetU8(p + 8);
+
+template <class V>
+void Layout(Attitude& m, V&& v) {
+  v(0, m.time_boot_ms);
+  v(4, m.roll);
+  v(8, m.pitch);
+  v(12, m.yaw);
+  v(16, m.rollspeed);
+  v(20, m.pitchspeed);
+  v(24, m.yawspeed);
+}
+
+template <class V>
+void Layout(LocalPositionNed& m, V&& v) {
+  v(0, m.time_boot_ms);
+  v(4, m.x);
+  v(8, m.y);
+  v(12, m.z);
+  v(16, m.vx);
+  v(20, m.vy);
+  v(24, m.vz);
+}
+
+template <class V>
+void Layout(GlobalPositionInt& m, V&& v) {
+  v(0, m.time_boot_ms);
+  v(4, m.lat);
+  v(8, m.lon);
+  v(12, m.alt);
+  v(16, m.relative_alt);
+  v(20, m.vx);
+  v(22, m.vy);
+  v(24, m.vz);
+  v(26, m.hdg);
+}
+
+template <class V>
+void Layout(VfrHud& m, V&& v) {
+  v(0, m.airspeed);
+  v(4, m.groundspeed);
+  v(8, m.alt);
+  v(12, m.climb);
+  v(16, m.heading);
+  v(18, m.throttle);
+}
+
+template <class V>
+void Layout(CommandLong& m, V&& v) {
+  v(0, m.param1);
+  v(4, m.param2);
+  v(8, m.param3);
+  v(12, m.param4);
+  v(16, m.param5);
+  v(20, m.param6);
+  v(24, m.param7);
+  v(28, m.command);
+  v(30, m.target_system);
+  v(31, m.target_component);
+  v(32, m.confirmation);
+}
+
+template <class V>
+void Layout(CommandAck& m, V&& v) {
+  v(0, m.command);
+  v(2, m.result);
+  v(3, m.progress);
+  v(4, m.result_param2);
+  v(8, m.target_system);
+  v(9, m.target_component);
+}
+
+template <class V>
+void Layout(SetAttitudeTarget& m, V&& v) {
+  v(0, m.time_boot_ms);
+  v(4, m.q);
+  v(20, m.body_roll_rate);
+  v(24, m.body_pitch_rate);
+  v(28, m.body_yaw_rate);
+  v(32, m.thrust);
+  v(36, m.target_system);
+  v(37, m.target_component);
+  v(38, m.type_mask);
+  v(39, m.thrust_body);
+}
+
+template <class M>
+void PackFields(const M& m, uint8_t* p) {
+  // Layout takes the message by reference to write it too; packing only reads it.
+  Layout(const_cast<M&>(m), [p](int offset, const auto& field) { Put(p + offset, field); });
+}
+template <class M>
+M UnpackFields(const uint8_t* p) {
+  M m;
+  Layout(m, [p](int offset, auto& field) { Get(p + offset, field); });
   return m;
 }
 
-void Attitude::Pack(uint8_t* p) const {
-  PutU32(p + 0, time_boot_ms);
-  PutF32(p + 4, roll);
-  PutF32(p + 8, pitch);
-  PutF32(p + 12, yaw);
-  PutF32(p + 16, rollspeed);
-  PutF32(p + 20, pitchspeed);
-  PutF32(p + 24, yawspeed);
-}
-Attitude Attitude::Unpack(const uint8_t* p) {
-  Attitude m;
-  m.time_boot_ms = GetU32(p + 0);
-  m.roll = GetF32(p + 4);
-  m.pitch = GetF32(p + 8);
-  m.yaw = GetF32(p + 12);
-  m.rollspeed = GetF32(p + 16);
-  m.pitchspeed = GetF32(p + 20);
-  m.yawspeed = GetF32(p + 24);
-  return m;
-}
+}  // namespace
 
-void LocalPositionNed::Pack(uint8_t* p) const {
-  PutU32(p + 0, time_boot_ms);
-  PutF32(p + 4, x);
-  PutF32(p + 8, y);
-  PutF32(p + 12, z);
-  PutF32(p + 16, vx);
-  PutF32(p + 20, vy);
-  PutF32(p + 24, vz);
-}
-LocalPositionNed LocalPositionNed::Unpack(const uint8_t* p) {
-  LocalPositionNed m;
-  m.time_boot_ms = GetU32(p + 0);
-  m.x = GetF32(p + 4);
-  m.y = GetF32(p + 8);
-  m.z = GetF32(p + 12);
-  m.vx = GetF32(p + 16);
-  m.vy = GetF32(p + 20);
-  m.vz = GetF32(p + 24);
-  return m;
-}
+#define MESHSENSE_MAVLINK_CODEC(M)                         \
+  void M::Pack(uint8_t* p) const { PackFields(*this, p); } \
+  M M::Unpack(const uint8_t* p) { return UnpackFields<M>(p); }
 
-void GlobalPositionInt::Pack(uint8_t* p) const {
-  PutU32(p + 0, time_boot_ms);
-  PutI32(p + 4, lat);
-  PutI32(p + 8, lon);
-  PutI32(p + 12, alt);
-  PutI32(p + 16, relative_alt);
-  PutI16(p + 20, vx);
-  PutI16(p + 22, vy);
-  PutI16(p + 24, vz);
-  PutU16(p + 26, hdg);
-}
-GlobalPositionInt GlobalPositionInt::Unpack(const uint8_t* p) {
-  GlobalPositionInt m;
-  m.time_boot_ms = GetU32(p + 0);
-  m.lat = GetI32(p + 4);
-  m.lon = GetI32(p + 8);
-  m.alt = GetI32(p + 12);
-  m.relative_alt = GetI32(p + 16);
-  m.vx = GetI16(p + 20);
-  m.vy = GetI16(p + 22);
-  m.vz = GetI16(p + 24);
-  m.hdg = GetU16(p + 26);
-  return m;
-}
-
-void VfrHud::Pack(uint8_t* p) const {
-  PutF32(p + 0, airspeed);
-  PutF32(p + 4, groundspeed);
-  PutF32(p + 8, alt);
-  PutF32(p + 12, climb);
-  PutI16(p + 16, heading);
-  PutU16(p + 18, throttle);
-}
-VfrHud VfrHud::Unpack(const uint8_t* p) {
-  VfrHud m;
-  m.airspeed = GetF32(p + 0);
-  m.groundspeed = GetF32(p + 4);
-  m.alt = GetF32(p + 8);
-  m.climb = GetF32(p + 12);
-  m.heading = GetI16(p + 16);
-  m.throttle = GetU16(p + 18);
-  return m;
-}
-
-void CommandLong::Pack(uint8_t* p) const {
-  PutF32(p + 0, param1);
-  PutF32(p + 4, param2);
-  PutF32(p + 8, param3);
-  PutF32(p + 12, param4);
-  PutF32(p + 16, param5);
-  PutF32(p + 20, param6);
-  PutF32(p + 24, param7);
-  PutU16(p + 28, command);
-  PutU8(p + 30, target_system);
-  PutU8(p + 31, target_component);
-  PutU8(p + 32, confirmation);
-}
-CommandLong CommandLong::Unpack(const uint8_t* p) {
-  CommandLong m;
-  m.param1 = GetF32(p + 0);
-  m.param2 = GetF32(p + 4);
-  m.param3 = GetF32(p + 8);
-  m.param4 = GetF32(p + 12);
-  m.param5 = GetF32(p + 16);
-  m.param6 = GetF32(p + 20);
-  m.param7 = GetF32(p + 24);
-  m.command = GetU16(p + 28);
-  m.target_system = GetU8(p + 30);
-  m.target_component = GetU8(p + 31);
-  m.confirmation = GetU8(p + 32);
-  return m;
-}
-
-void CommandAck::Pack(uint8_t* p) const {
-  PutU16(p + 0, command);
-  PutU8(p + 2, result);
-  PutU8(p + 3, progress);
-  PutI32(p + 4, result_param2);
-  PutU8(p + 8, target_system);
-  PutU8(p + 9, target_component);
-}
-CommandAck CommandAck::Unpack(const uint8_t* p) {
-  CommandAck m;
-  m.command = GetU16(p + 0);
-  m.result = GetU8(p + 2);
-  m.progress = GetU8(p + 3);
-  m.result_param2 = GetI32(p + 4);
-  m.target_system = GetU8(p + 8);
-  m.target_component = GetU8(p + 9);
-  return m;
-}
-
-void SetAttitudeTarget::Pack(uint8_t* p) const {
-  PutU32(p + 0, time_boot_ms);
-  for (int i = 0; i < 4; ++i) PutF32(p + 4 + 4 * i, q[i]);
-  PutF32(p + 20, body_roll_rate);
-  PutF32(p + 24, body_pitch_rate);
-  PutF32(p + 28, body_yaw_rate);
-  PutF32(p + 32, thrust);
-  PutU8(p + 36, target_system);
-  PutU8(p + 37, target_component);
-  PutU8(p + 38, type_mask);
-  for (int i = 0; i < 3; ++i) PutF32(p + 39 + 4 * i, thrust_body[i]);
-}
-SetAttitudeTarget SetAttitudeTarget::Unpack(const uint8_t* p) {
-  SetAttitudeTarget m;
-  m.time_boot_ms = GetU32(p + 0);
-  for (int i = 0; i < 4; ++i) m.q[i] = GetF32(p + 4 + 4 * i);
-  m.body_roll_rate = GetF32(p + 20);
-  m.body_pitch_rate = GetF32(p + 24);
-  m.body_yaw_rate = GetF32(p + 28);
-  m.thrust = GetF32(p + 32);
-  m.target_system = GetU8(p + 36);
-  m.target_component = GetU8(p + 37);
-  m.type_mask = GetU8(p + 38);
-  for (int i = 0; i < 3; ++i) m.thrust_body[i] = GetF32(p + 39 + 4 * i);
-  return m;
-}
+MESHSENSE_MAVLINK_CODEC(Heartbeat)
+MESHSENSE_MAVLINK_CODEC(Attitude)
+MESHSENSE_MAVLINK_CODEC(LocalPositionNed)
+MESHSENSE_MAVLINK_CODEC(GlobalPositionInt)
+MESHSENSE_MAVLINK_CODEC(VfrHud)
+MESHSENSE_MAVLINK_CODEC(CommandLong)
+MESHSENSE_MAVLINK_CODEC(CommandAck)
+MESHSENSE_MAVLINK_CODEC(SetAttitudeTarget)
+#undef MESHSENSE_MAVLINK_CODEC
 
 namespace {
 template <class T>
