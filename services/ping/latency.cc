@@ -105,6 +105,26 @@ class Mailbox {
   bool full_ = false;
 };
 
+// A WaitSet woken by a raw reader's data_available, attached for the object's lifetime.
+class RawDataWait {
+ public:
+  explicit RawDataWait(fdds::DataReader* reader) : cond_(reader->get_statuscondition()) {
+    cond_.set_enabled_statuses(fdds::StatusMask::data_available());
+    ws_.attach_condition(cond_);
+  }
+  ~RawDataWait() { ws_.detach_condition(cond_); }
+  /// True when data arrived within the timeout.
+  bool Wait(int32_t timeout_ms) {
+    return ws_.wait(active_, eprosima::fastrtps::Duration_t(0, timeout_ms * 1'000'000u)) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
+
+ private:
+  fdds::StatusCondition& cond_;
+  fdds::WaitSet ws_;
+  fdds::ConditionSeq active_;
+};
+
 struct RawListener : fdds::DataReaderListener {
   std::function<void(fdds::DataReader*)> f;
   void on_data_available(fdds::DataReader* r) override { f(r); }
@@ -154,15 +174,9 @@ int RunEcho(Layer layer, Style style, const Endpoints& e, uint64_t stop_after, d
   VehicleState s;
   fdds::SampleInfo info;
   if (style == Style::kWaitSet) {
-    fdds::WaitSet ws;
-    auto& cond = raw.reader->get_statuscondition();
-    cond.set_enabled_statuses(fdds::StatusMask::data_available());
-    ws.attach_condition(cond);
-    fdds::ConditionSeq active;
+    RawDataWait wait(raw.reader);
     while (answered < stop_after && !idle()) {
-      if (ws.wait(active, eprosima::fastrtps::Duration_t(0, 200'000'000)) !=
-          eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
-        continue;
+      if (!wait.Wait(200)) continue;
       while (raw.reader->take_next_sample(&s, &info) ==
              eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) continue;
@@ -171,7 +185,6 @@ int RunEcho(Layer layer, Style style, const Endpoints& e, uint64_t stop_after, d
         ++answered;
       }
     }
-    ws.detach_condition(cond);
   } else {
     std::atomic<uint64_t> n{0};
     std::atomic<int64_t> last{SteadyNowNs()};
@@ -265,18 +278,13 @@ RoundTripResult RunDriver(Layer layer, Style style, const Endpoints& e, uint64_t
   VehicleState rep;
   fdds::SampleInfo info;
   if (style == Style::kWaitSet) {
-    fdds::WaitSet ws;
-    auto& cond = raw.reader->get_statuscondition();
-    cond.set_enabled_statuses(fdds::StatusMask::data_available());
-    ws.attach_condition(cond);
-    fdds::ConditionSeq active;
+    RawDataWait wait(raw.reader);
     for (uint64_t i = 0; i < total; ++i) {
       req.stamp_ns(static_cast<int64_t>(i));
       const int64_t t0 = SteadyNowNs();
       raw.writer->write(&req);
       bool got = false;
-      while (!got && ws.wait(active, eprosima::fastrtps::Duration_t(0, 500'000'000)) ==
-                         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      while (!got && wait.Wait(500)) {
         while (raw.reader->take_next_sample(&rep, &info) ==
                eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
           if (info.valid_data && rep.stamp_ns() == static_cast<int64_t>(i)) got = true;
@@ -286,7 +294,6 @@ RoundTripResult RunDriver(Layer layer, Style style, const Endpoints& e, uint64_t
       else if (i >= warmup)
         ++result.lost;
     }
-    ws.detach_condition(cond);
   } else {
     Mailbox box;
     RawListener listener;
