@@ -4,7 +4,7 @@ meshsense_library(sim_core
   SOURCES emulated_autopilot.cc scenario.cc world.cc autopilot_server.cc
   PUBLIC_DEPS meshsense::models meshsense::protocol meshsense::util)
 meshsense_executable(meshsense-sim
-  SOURCES sim_main.cc sim_node.cc
+  SOURCES sim_main.cc sim_node.cc sim_endpoints.cc
   DEPS meshsense::sim_core meshsense::autopilot meshsense::service nlohmann_json::nlohmann_json)
 
 meshsense_test(autopilot_failsafe_test
