@@ -172,6 +172,19 @@
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
     </data_reader>
+    <!-- The planners' reader of estimates, which cross the lossy mesh from the ground station.
+         Best effort: a reliable reader delivers in order, so one lost sample holds back every
+         later one until a heartbeat, a NACK and the repair all cross the link; measured in the
+         default mission at 10x, planners then went up to 320 s (clock) without a new estimate
+         while the fusion centre published one every 0.1-0.5 s. The fusion centre republishes
+         every estimate (estimate_refresh_s), so each sample that arrives is the latest. -->
+    <data_reader profile_name="TargetEstimate_planner">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
     <!-- Plan: planner -> planners, gateway; latest per vehicle -->
     <data_writer profile_name="Plan">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
@@ -230,6 +243,15 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+    <!-- The planners' reader of the fitted link model, across the mesh: best effort for the
+         reason given at TargetEstimate_planner (linkmon publishes each fit_period_s). -->
+    <data_reader profile_name="LinkModel_planner">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
       </qos>
     </data_reader>
     <!-- ServiceHealth: every service -> ground; 1 Hz -->

@@ -118,6 +118,13 @@ void PlannerCore::OnEstimate(uint32_t emitter, const EstimateRecord& e) {
   }
 }
 
+int64_t PlannerCore::newest_estimate_ns() const {
+  int64_t t = 0;
+  for (const auto& [id, by_kind] : estimates_)
+    for (const auto& [batch, e] : by_kind) t = std::max(t, e.stamp_ns);
+  return t;
+}
+
 int64_t PlannerCore::EpochStartNs(uint32_t k) const {
   return static_cast<int64_t>(k) * SecondsToNs(c_.epoch_s);
 }

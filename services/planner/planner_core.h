@@ -191,6 +191,8 @@ class PlannerCore {
   /// Emitters with an estimate held (at most 64).
   size_t emitters_tracked() const { return estimates_.size(); }
   bool tracks_emitter(uint32_t id) const { return estimates_.count(id) > 0; }
+  /// The stamp of the newest estimate held, of any emitter and estimator (0: none).
+  int64_t newest_estimate_ns() const;
   uint32_t last_planned_epoch() const { return last_planned_; }
 
  private:

@@ -100,6 +100,7 @@ void PlannerInputs::OnPlan(const msg::Plan& m, int64_t now_ns) {
 
 void PlannerInputs::OnEstimate(const msg::TargetEstimate& e, int64_t now_ns) {
   if (!Admit(e, now_ns)) return;
+  ++health_.Counter("estimates");
   Eigen::Vector4d mean;
   Eigen::Matrix4d cov;
   for (int i = 0; i < 4; ++i) mean[i] = e.mean()[i];

@@ -72,13 +72,24 @@ PlannerConfig ConfigFrom(const Config& c, uint32_t node_id) {
   return p;
 }
 
+namespace {
+
+// A reader profile of deploy/qos/meshsense.xml other than the topic's own.
+dds::EndpointOptions Profile(const char* name) {
+  dds::EndpointOptions o;
+  o.profile = name;
+  return o;
+}
+
+}  // namespace
+
 PlannerNode::PlannerNode(Service& s)
     : s_(s),
       core_(ConfigFrom(s.section(), s.node_id())),
       states_(s.participant()),
       plans_in_(s.participant()),
-      estimates_(s.participant()),
-      links_(s.participant()),
+      estimates_(s.participant(), Profile("TargetEstimate_planner")),
+      links_(s.participant(), Profile("LinkModel_planner")),
       plans_out_(s.participant()) {
   const Config& c = s.section();
   // The optimiser's budget in clock seconds (wall = budget / sim speed): an epoch that runs out of
@@ -94,7 +105,7 @@ PlannerNode::PlannerNode(Service& s)
   for (const char* n :
        {"epochs", "deadline_epochs", "missing_plans", "planning_ms_last", "planning_ms_max",
         "utility_milli", "relay_epochs", "sensor_epochs", "role_relay_index", "follower_epochs",
-        "true_plan_epochs", "plan_repeats", "missed_epochs", "over_budget_epochs"})
+        "true_plan_epochs", "plan_repeats", "missed_epochs", "over_budget_epochs", "estimates"})
     h.Counter(n);
   s.loop().OnData(states_, [this](const msg::VehicleState& v, const auto& info) {
     if (s_.Entitled(states_.WriterNode(info), v.vehicle_id(), "VehicleState"))
@@ -106,13 +117,20 @@ PlannerNode::PlannerNode(Service& s)
   });
   s.loop().OnData(estimates_, [this](const msg::TargetEstimate& e, const auto&) {
     inputs_->OnEstimate(e, s_.ValidationNowNs());
+    newest_estimate_ns_.store(core_.newest_estimate_ns());
   });
   s.loop().OnData(links_, [this](const msg::LinkModel& m, const auto&) {
     inputs_->OnLinkModel(m, s_.ValidationNowNs());
   });
   // Plan writers matched (every planner of the team, this one included, once discovery is done):
   // the launcher starts the flight when every planner has them all (docs/mission.md "Phases").
-  s.OnHealth([this](Health& hh) { hh.Set("plan_writers", plans_in_.Matched()); });
+  s.OnHealth([this](Health& hh) {
+    hh.Set("plan_writers", plans_in_.Matched());
+    // How old the newest estimate held is (clock ms; 0 before the first): estimates cross the
+    // mesh from the ground station, and a planner that stops hearing them plans on stale ones.
+    const int64_t newest = newest_estimate_ns_.load(), now = s_.ValidationNowNs();
+    hh.Set("estimate_age_ms", newest > 0 && now > newest ? (now - newest) / 1000000 : 0);
+  });
   s.loop().Every(s.clock(), 0.1, [this] { Tick(); });
   if (plan_repeat_s_ > 0) s.loop().Every(s.clock(), plan_repeat_s_, [this] { Repeat(); });
 }

@@ -1,6 +1,7 @@
 #pragma once
 // meshsense-planner: wires PlannerCore to the topics (one planner per aircraft).
 
+#include <atomic>
 #include <memory>
 #include <optional>
 
@@ -32,6 +33,7 @@ class PlannerNode final : public Node {
   std::optional<msg::Plan> last_plan_;
   int64_t last_plan_end_ns_ = 0;
   int64_t last_write_ns_ = 0;
+  std::atomic<int64_t> newest_estimate_ns_{0};  // written on the loop, read by the health gauge
   std::string last_role_;
   planning::GaOptions ga_;
   dds::Reader<msg::VehicleState> states_;

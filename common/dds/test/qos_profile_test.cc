@@ -6,7 +6,12 @@
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 
+#include <chrono>
+#include <thread>
+
+#include "common/dds/endpoint.h"
 #include "common/dds/participant.h"
+#include "common/dds/topics.h"
 
 namespace meshsense::dds {
 namespace {
@@ -76,6 +81,44 @@ TEST(QosProfiles, TopicProfilesCarryTheArchitectureQos) {
     EXPECT_EQ(wq.history().depth, w.depth);
     EXPECT_EQ(rq.history().depth, w.depth);
   }
+}
+
+// The planners' readers of what crosses the mesh from the ground station are best effort
+// (deploy/qos/meshsense.xml explains why), and still match the reliable, transient-local writers
+// that the console, the recorder and outside peers read with the topic's own profile.
+TEST(QosProfiles, PlannersReadEstimatesAndLinkModelsBestEffortFromReliableWriters) {
+  DdsOptions o;
+  o.profiles_file = QosFile();
+  o.domain_id = 203;
+  o.shm = false;
+  Participant ground(o), aircraft(o);
+  for (const char* name : {"TargetEstimate_planner", "LinkModel_planner"}) {
+    SCOPED_TRACE(name);
+    fdds::DataReaderQos rq;
+    ASSERT_EQ(aircraft.subscriber()->get_datareader_qos_from_profile(name, rq),
+              eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+    EXPECT_EQ(rq.reliability().kind, fdds::BEST_EFFORT_RELIABILITY_QOS);
+    EXPECT_EQ(rq.durability().kind, fdds::VOLATILE_DURABILITY_QOS);
+    EXPECT_EQ(rq.history().depth, 1);
+  }
+  Writer<msg::TargetEstimate> w(ground);
+  EndpointOptions planner;
+  planner.profile = "TargetEstimate_planner";
+  Reader<msg::TargetEstimate> r(aircraft, planner);
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while ((w.Matched() < 1 || r.Matched() < 1) && std::chrono::steady_clock::now() < end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_EQ(w.Matched(), 1) << "the best-effort reader did not match the reliable writer";
+  msg::TargetEstimate e, got;
+  e.emitter_id(7);
+  bool seen = false;
+  // Best effort on loopback: write until one arrives (each write is a fresh, complete estimate).
+  for (int i = 0; i < 250 && !seen; ++i) {
+    w.Write(e);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    while (r.Take(got)) seen = seen || got.emitter_id() == 7;
+  }
+  EXPECT_TRUE(seen);
 }
 
 TEST(QosProfiles, MissingFileOrProfileIsAnError) {
