@@ -21,6 +21,11 @@ namespace meshsense {
 /// last slot being `counters_overflow` should a service ever create more (then counted there).
 inline constexpr size_t kMaxCounters = 256;
 
+/// Counts one write to DDS: `ok` when the writer took the sample, else `failed`.
+inline void CountWrite(bool written, std::atomic<uint64_t>& ok, std::atomic<uint64_t>& failed) {
+  (written ? ok : failed).fetch_add(1, std::memory_order_relaxed);
+}
+
 class Health {
  public:
   /// A counter by name (cut to 31 characters), created at zero on first use. The reference is

@@ -5,6 +5,8 @@
 
 #include "services/fusion/fusion_node.h"
 
+#include <map>
+
 #include <spdlog/spdlog.h>
 
 #include "common/dds/endpoint.h"
@@ -44,7 +46,7 @@ struct NodeOptions {
   estimation::BatchOptions batch;
   double estimate_min_interval_s = 0.1;
   double estimate_refresh_s =
-      0.5;  ///< republish an unchanged estimate this often (wall s; 0: never)
+      0.5;  ///< republish unchanged estimates (UKF, newest batch) this often (wall s; 0: never)
   double batch_period_s = 5.0;
   double batch_settle_s = 0.5;
   double backfill_period_s = 0.25;
@@ -138,6 +140,7 @@ class FusionNode final : public Node {
     Health& h = s.health();
     estimates_ukf_ = &h.Counter("estimates_ukf");
     estimates_batch_ = &h.Counter("estimates_batch");
+    estimates_batch_repeats_ = &h.Counter("estimates_batch_repeats");
     batch_runs_ = &h.Counter("batch_runs");
     batch_failures_ = &h.Counter("batch_failures");
     requests_ = &h.Counter("backfill_requests");
@@ -147,8 +150,10 @@ class FusionNode final : public Node {
 
     min_interval_ns_ = static_cast<int64_t>(options_.estimate_min_interval_s * 1e9);
     refresh_ns_ = static_cast<int64_t>(options_.estimate_refresh_s * 1e9);
-    if (refresh_ns_ > 0)
+    if (refresh_ns_ > 0) {
       s.loop().Every(wall_, options_.estimate_refresh_s, [this] { PublishEstimates(); });
+      s.loop().Every(wall_, options_.estimate_refresh_s, [this] { RepeatBatches(); });
+    }
     s.loop().Watch(rssi_reader_->data_condition(), [this] { OnLive(); });
     s.loop().Watch(batch_reader_->data_condition(), [this] { OnBackfill(); });
     s.loop().OnNotify(results_ready_, [this] { OnBatchResults(); });
@@ -207,11 +212,16 @@ class FusionNode final : public Node {
     estimates_.clear();
     core_->DueEstimates(SteadyNowNs(), min_interval_ns_, &estimates_, refresh_ns_);
     for (const auto& e : estimates_) {
-      if (estimate_writer_->Write(e))
-        estimates_ukf_->fetch_add(1, std::memory_order_relaxed);
-      else
-        publish_failed_->fetch_add(1, std::memory_order_relaxed);
+      CountWrite(estimate_writer_->Write(e), *estimates_ukf_, *publish_failed_);
     }
+  }
+
+  // The newest batch estimate of every emitter again, as the UKF's are refreshed: planners read
+  // estimates best effort across the mesh (deploy/qos/meshsense.xml), and one that missed a
+  // solve's only copy would plan on the one before until the next solve got through.
+  void RepeatBatches() {
+    for (const auto& [id, t] : batch_latest_)
+      CountWrite(estimate_writer_->Write(t), *estimates_batch_repeats_, *publish_failed_);
   }
 
   void Requests() {
@@ -265,10 +275,8 @@ class FusionNode final : public Node {
         for (int j = 0; j < 4; ++j) t.covariance()[4 * i + j] = r.summary.covariance(i, j);
       t.measurements(r.measurements);
       t.late(r.late);
-      if (estimate_writer_->Write(t))
-        estimates_batch_->fetch_add(1, std::memory_order_relaxed);
-      else
-        publish_failed_->fetch_add(1, std::memory_order_relaxed);
+      CountWrite(estimate_writer_->Write(t), *estimates_batch_, *publish_failed_);
+      batch_latest_[r.emitter_id] = t;
       spdlog::debug("fusion: batch of emitter {}: {} measurements ({} late) in {:.3f} s, {}",
                     r.emitter_id, r.measurements, r.late, r.solve_s, estimation::ToString(st));
     }
@@ -332,6 +340,8 @@ class FusionNode final : public Node {
   std::vector<BatchResult> results_;
   std::atomic<uint64_t>* estimates_ukf_ = nullptr;
   std::atomic<uint64_t>* estimates_batch_ = nullptr;
+  std::atomic<uint64_t>* estimates_batch_repeats_ = nullptr;
+  std::map<uint32_t, msg::TargetEstimate> batch_latest_;  // per emitter, for RepeatBatches()
   std::atomic<uint64_t>* batch_runs_ = nullptr;
   std::atomic<uint64_t>* batch_failures_ = nullptr;
   std::atomic<uint64_t>* requests_ = nullptr;

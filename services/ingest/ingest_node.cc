@@ -187,10 +187,7 @@ class IngestNode final : public Node {
         core_->OnBytes(buf, static_cast<size_t>(n), stamp, &out_);  // journalled on return
       }
       for (const auto& m : out_) {
-        if (rssi_writer_->Write(m))
-          published_->fetch_add(1, std::memory_order_relaxed);
-        else
-          publish_failed_->fetch_add(1, std::memory_order_relaxed);
+        CountWrite(rssi_writer_->Write(m), *published_, *publish_failed_);
       }
     }
   }

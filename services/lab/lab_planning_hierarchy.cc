@@ -33,30 +33,6 @@ struct RatioFlags {
   int orders_tried = 0;         // auto: every vehicle leads once
 };
 
-// Runs f(run) for run = 0..runs-1 on `threads` threads; results land by index, so the output
-// does not depend on the thread count.
-template <typename R, typename F>
-std::vector<R> ForRuns(int runs, int threads, const std::string& name, F f) {
-  std::vector<R> out(runs);
-  std::atomic<int> next{0}, done{0};
-  std::mutex mu;
-  auto worker = [&] {
-    for (int r; (r = next++) < runs;) {
-      out[r] = f(r);
-      const int d = ++done;
-      if (d % 10 == 0 || d == runs) {
-        std::lock_guard<std::mutex> lock(mu);
-        Progress(name, std::to_string(d) + "/" + std::to_string(runs) + " runs");
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < std::max(1, threads); ++i) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  return out;
-}
-
 CentralOptions ReferenceOptions(const GaOptions& ga, const RatioFlags& f, uint64_t seed) {
   CentralOptions co;
   co.ga = ga;
@@ -163,16 +139,16 @@ nlohmann::json Summarise(const std::vector<RunOut>& runs, int chosen) {
   return out;
 }
 
-nlohmann::json RunHierarchy(const CommonFlags& flags, const RatioFlags& f) {
-  Comm comm;
-  if (!ParseComm(f.comm, &comm)) throw std::invalid_argument("--comm: perfect, direct or multihop");
+// Every planner over flags.runs scenarios, make(seed, steps) each; the keys both experiments share.
+template <class Make>
+nlohmann::json CompareOverRuns(const CommonFlags& flags, const RatioFlags& f, const char* name,
+                               int default_steps, const Make& make) {
   const int chosen = PlannerIndex(f.order);
-  const int steps = f.steps > 0 ? f.steps : 60;
+  const int steps = f.steps > 0 ? f.steps : default_steps;
   const int block = f.block > 0 ? f.block : 1;
   const auto t0 = std::chrono::steady_clock::now();
-  auto runs = ForRuns<RunOut>(flags.runs, f.threads, "hierarchy", [&](int run) {
-    Scenario s = HierarchyScenario(Rng::Derive(flags.seed, run), comm, steps);
-    s.bearing_sensor_sigma_m = f.sensor_sigma_m;
+  auto runs = ParallelJobs<RunOut>(flags.runs, f.threads, name, "runs", 10, [&](int run) {
+    const Scenario s = make(Rng::Derive(flags.seed, run), steps);
     GaOptions ga;
     ga.max_evaluations = f.budget;
     ga.block = block;
@@ -180,33 +156,31 @@ nlohmann::json RunHierarchy(const CommonFlags& flags, const RatioFlags& f) {
     return ComparePlanners(s, ga, f, Rng::Derive(flags.seed, run, 2));
   });
   nlohmann::json out = Summarise(runs, chosen);
-  out["comm"] = CommName(comm);
   out["steps"] = steps;
-  out["block_steps"] = block;
-  out["bearing_sensor_sigma_m"] = f.sensor_sigma_m;
   out["budget_per_vehicle"] = f.budget;
   out["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
 
-nlohmann::json RunOrdering(const CommonFlags& flags, const RatioFlags& f) {
-  const int chosen = PlannerIndex(f.order);
-  const int steps = f.steps > 0 ? f.steps : 10;
-  const int block = f.block > 0 ? f.block : 1;
-  const auto t0 = std::chrono::steady_clock::now();
-  auto runs = ForRuns<RunOut>(flags.runs, f.threads, "ordering", [&](int run) {
-    const Scenario s = RelayChainScenario(Rng::Derive(flags.seed, run), steps);
-    GaOptions ga;
-    ga.max_evaluations = f.budget;
-    ga.block = block;
-    ga.seed = Rng::Derive(flags.seed, run, 1);
-    return ComparePlanners(s, ga, f, Rng::Derive(flags.seed, run, 2));
+nlohmann::json RunHierarchy(const CommonFlags& flags, const RatioFlags& f) {
+  Comm comm;
+  if (!ParseComm(f.comm, &comm)) throw std::invalid_argument("--comm: perfect, direct or multihop");
+  nlohmann::json out = CompareOverRuns(flags, f, "hierarchy", 60, [&](auto seed, int steps) {
+    Scenario s = HierarchyScenario(seed, comm, steps);
+    s.bearing_sensor_sigma_m = f.sensor_sigma_m;
+    return s;
   });
-  nlohmann::json out = Summarise(runs, chosen);
+  out["comm"] = CommName(comm);
+  out["block_steps"] = f.block > 0 ? f.block : 1;
+  out["bearing_sensor_sigma_m"] = f.sensor_sigma_m;
+  return out;
+}
+
+nlohmann::json RunOrdering(const CommonFlags& flags, const RatioFlags& f) {
+  nlohmann::json out = CompareOverRuns(flags, f, "ordering", 10, [](auto seed, int steps) {
+    return RelayChainScenario(seed, steps);
+  });
   out["comm"] = "multihop";
-  out["steps"] = steps;
-  out["budget_per_vehicle"] = f.budget;
-  out["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
 

@@ -39,26 +39,6 @@ double Mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / v.size();
 }
 
-template <typename F>
-std::vector<ClosedLoopResult> Parallel(int jobs, int threads, const std::string& name, F f) {
-  std::vector<ClosedLoopResult> out(jobs);
-  std::atomic<int> next{0}, done{0};
-  std::mutex mu;
-  auto worker = [&] {
-    for (int i; (i = next++) < jobs;) {
-      out[i] = f(i);
-      const int d = ++done;
-      std::lock_guard<std::mutex> lock(mu);
-      Progress(name, std::to_string(d) + "/" + std::to_string(jobs) + " flights");
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < std::max(1, threads); ++i) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  return out;
-}
-
 void Configure(ClosedLoopConfig* c, const LoopFlags& f) {
   c->planner.ga.max_evaluations = f.budget;
   Ordering o;
@@ -72,11 +52,12 @@ void Configure(ClosedLoopConfig* c, const LoopFlags& f) {
 
 nlohmann::json RunPlanningGain(const CommonFlags& flags, const LoopFlags& f) {
   // Job 2r: run r planned; 2r+1: the same run (truth, start, noise seed) unplanned.
-  auto res = Parallel(2 * flags.runs, f.threads, "planning-gain", [&](int i) {
-    ClosedLoopConfig c = PlanningGainConfig(Rng::Derive(flags.seed, i / 2), i % 2 == 0);
-    Configure(&c, f);
-    return RunClosedLoop(c);
-  });
+  auto res = ParallelJobs<ClosedLoopResult>(
+      2 * flags.runs, f.threads, "planning-gain", "flights", 1, [&](int i) {
+        ClosedLoopConfig c = PlanningGainConfig(Rng::Derive(flags.seed, i / 2), i % 2 == 0);
+        Configure(&c, f);
+        return RunClosedLoop(c);
+      });
   const double horizon = std::min(180.0, f.duration_s > 0 ? f.duration_s : 180.0);
   std::vector<double> rms_p, rms_u, fin_p, fin_u, mi_p, mi_u;
   for (int r = 0; r < flags.runs; ++r) {
@@ -177,12 +158,14 @@ nlohmann::json RunCommAware(const CommonFlags& flags, const LoopFlags& f) {
         "--scenario: two-uav-far, two-uav-three-targets, "
         "three-uav-two-targets or four-uav-chain");
   // Job 2r: run r comm-aware; 2r+1: the same run planned for sensing only.
-  auto res = Parallel(2 * flags.runs, f.threads, "comm-aware", [&](int i) {
-    ClosedLoopConfig c = CommAwareConfig(f.scenario, Rng::Derive(flags.seed, i / 2), i % 2 == 0);
-    Configure(&c, f);
-    c.roles = f.roles && i % 2 == 0;  // the formation is a comm-aware rule
-    return RunClosedLoop(c);
-  });
+  auto res = ParallelJobs<ClosedLoopResult>(
+      2 * flags.runs, f.threads, "comm-aware", "flights", 1, [&](int i) {
+        ClosedLoopConfig c =
+            CommAwareConfig(f.scenario, Rng::Derive(flags.seed, i / 2), i % 2 == 0);
+        Configure(&c, f);
+        c.roles = f.roles && i % 2 == 0;  // the formation is a comm-aware rule
+        return RunClosedLoop(c);
+      });
   std::vector<ClosedLoopResult> aware, sensing;
   for (int r = 0; r < flags.runs; ++r) {
     if (res[2 * r].t_s.empty() || res[2 * r + 1].t_s.empty())

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <set>
+#include <stdexcept>
 
 namespace meshsense::node {
 
@@ -41,13 +42,19 @@ NodePlan PlanNode(const Config& config, const NodeOptions& options) {
       config.Fail("node.services",
                   "no service to run: name them (" + Known() + ") or give them sections");
   }
+  // A name given on the command line is a usage error there, not a key of the file.
+  const bool cli = !options.services.empty();
+  const auto fail = [&](const std::string& what) {
+    if (cli) throw std::invalid_argument("--services: " + what);
+    config.Fail("node.services", what);
+  };
   std::set<std::string> seen;
   for (const auto& s : wanted) {
     const auto& known = RunnableServices();
     if (std::find(known.begin(), known.end(), s) == known.end())
-      config.Fail("node.services", "'" + s + "'" + (*from ? std::string(" (") + from + ")" : "") +
-                                       " is not a service meshsense-node runs (" + Known() + ")");
-    if (!seen.insert(s).second) config.Fail("node.services", "'" + s + "' is named twice");
+      fail("'" + s + "'" + (*from && !cli ? std::string(" (") + from + ")" : "") +
+           " is not a service meshsense-node runs (" + Known() + ")");
+    if (!seen.insert(s).second) fail("'" + s + "' is named twice");
   }
   // The rest of the file is the services' to validate; a misspelt key of `node:` fails here.
   for (const auto& key : config.Keys())

@@ -68,6 +68,9 @@ int main(int argc, char** argv) {
   } catch (const ConfigError& e) {
     std::cerr << "meshsense-node: " << e.what() << std::endl;
     return 2;
+  } catch (const std::invalid_argument& e) {  // --services names what meshsense-node cannot run
+    std::cerr << "meshsense-node: " << e.what() << std::endl;
+    return 2;
   }
   if (dry_run) {
     for (const auto& p : plan.processes) {

@@ -208,6 +208,36 @@ int RunEcho(Layer layer, Style style, const Endpoints& e, uint64_t stop_after, d
   return 0;
 }
 
+namespace {
+
+// `total` round trips, one at a time: send(i) writes request i, await(i, &at) waits for its reply
+// and says when it arrived. The first `warmup` are not counted.
+template <class Send, class Await>
+void RoundTrips(uint64_t total, uint64_t warmup, const Send& send, const Await& await,
+                RoundTripResult* result) {
+  for (uint64_t i = 0; i < total; ++i) {
+    const int64_t t0 = SteadyNowNs();
+    send(i);
+    int64_t at = 0;
+    const bool got = await(i, &at);
+    if (i < warmup) continue;
+    if (got)
+      result->one_way_us.push_back(static_cast<double>(at - t0) * 1e-3 / 2.0);
+    else
+      ++result->lost;
+  }
+}
+
+// Waits for reply i from a listener's mailbox.
+bool FromMailbox(Mailbox& box, uint64_t i, int64_t* at, double timeout_s) {
+  VehicleState rep;
+  bool got = false;
+  while (!got && box.Get(rep, *at, timeout_s)) got = rep.stamp_ns() == static_cast<int64_t>(i);
+  return got;
+}
+
+}  // namespace
+
 RoundTripResult RunDriver(Layer layer, Style style, const Endpoints& e, uint64_t samples,
                           uint64_t warmup) {
   RoundTripResult result;
@@ -221,9 +251,8 @@ RoundTripResult RunDriver(Layer layer, Style style, const Endpoints& e, uint64_t
   req.speed_mps(18.0);
   const uint64_t total = samples + warmup;
   constexpr double kTimeoutS = 0.5;
-
-  auto record = [&](uint64_t i, int64_t t0, int64_t t1) {
-    if (i >= warmup) result.one_way_us.push_back(static_cast<double>(t1 - t0) * 1e-3 / 2.0);
+  const auto is = [](const VehicleState& rep, uint64_t i) {
+    return rep.stamp_ns() == static_cast<int64_t>(i);
   };
 
   if (layer == Layer::kOurs) {
@@ -232,41 +261,32 @@ RoundTripResult RunDriver(Layer layer, Style style, const Endpoints& e, uint64_t
     dds::Reader<VehicleState> r(p, dds::EndpointOptions::Topic(e.reply_topic));
     if (!WaitMatched([&] { return w.Matched() > 0 && r.Matched() > 0; }, 20))
       throw std::runtime_error("ping: the echo process never matched");
-    VehicleState rep;
+    const auto send = [&](uint64_t i) {
+      req.stamp_ns(static_cast<int64_t>(i));
+      w.Write(req);
+    };
     if (style == Style::kWaitSet) {
       dds::Waiter waiter(r.data_condition());
-      for (uint64_t i = 0; i < total; ++i) {
-        req.stamp_ns(static_cast<int64_t>(i));
-        const int64_t t0 = SteadyNowNs();
-        w.Write(req);
-        bool got = false;
-        while (!got && waiter.Wait(kTimeoutS)) {
-          while (r.Take(rep))
-            if (rep.stamp_ns() == static_cast<int64_t>(i)) got = true;
-        }
-        if (got)
-          record(i, t0, SteadyNowNs());
-        else if (i >= warmup)
-          ++result.lost;
-      }
+      RoundTrips(
+          total, warmup, send,
+          [&](uint64_t i, int64_t* at) {
+            VehicleState rep;
+            bool got = false;
+            while (!got && waiter.Wait(kTimeoutS))
+              while (r.Take(rep)) got = got || is(rep, i);
+            *at = SteadyNowNs();
+            return got;
+          },
+          &result);
     } else {
       Mailbox box;
       r.SetListener([&](dds::Reader<VehicleState>& rr) {
         VehicleState s;
         while (rr.Take(s)) box.Put(s, SteadyNowNs());
       });
-      for (uint64_t i = 0; i < total; ++i) {
-        req.stamp_ns(static_cast<int64_t>(i));
-        const int64_t t0 = SteadyNowNs();
-        w.Write(req);
-        int64_t at = 0;
-        bool got = false;
-        while (!got && box.Get(rep, at, kTimeoutS)) got = rep.stamp_ns() == static_cast<int64_t>(i);
-        if (got)
-          record(i, t0, at);
-        else if (i >= warmup)
-          ++result.lost;
-      }
+      RoundTrips(
+          total, warmup, send,
+          [&](uint64_t i, int64_t* at) { return FromMailbox(box, i, at, kTimeoutS); }, &result);
       r.SetListener(nullptr);
     }
     return result;
@@ -275,25 +295,27 @@ RoundTripResult RunDriver(Layer layer, Style style, const Endpoints& e, uint64_t
   RawEntities raw(e, e.request_topic, e.reply_topic);
   if (!WaitMatched([&] { return raw.Matched(); }, 20))
     throw std::runtime_error("ping: the echo process never matched");
-  VehicleState rep;
-  fdds::SampleInfo info;
+  const auto send = [&](uint64_t i) {
+    req.stamp_ns(static_cast<int64_t>(i));
+    raw.writer->write(&req);
+  };
   if (style == Style::kWaitSet) {
     RawDataWait wait(raw.reader);
-    for (uint64_t i = 0; i < total; ++i) {
-      req.stamp_ns(static_cast<int64_t>(i));
-      const int64_t t0 = SteadyNowNs();
-      raw.writer->write(&req);
-      bool got = false;
-      while (!got && wait.Wait(500)) {
-        while (raw.reader->take_next_sample(&rep, &info) ==
-               eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
-          if (info.valid_data && rep.stamp_ns() == static_cast<int64_t>(i)) got = true;
-      }
-      if (got)
-        record(i, t0, SteadyNowNs());
-      else if (i >= warmup)
-        ++result.lost;
-    }
+    RoundTrips(
+        total, warmup, send,
+        [&](uint64_t i, int64_t* at) {
+          VehicleState rep;
+          fdds::SampleInfo info;
+          bool got = false;
+          while (!got && wait.Wait(500)) {
+            while (raw.reader->take_next_sample(&rep, &info) ==
+                   eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+              got = got || (info.valid_data && is(rep, i));
+          }
+          *at = SteadyNowNs();
+          return got;
+        },
+        &result);
   } else {
     Mailbox box;
     RawListener listener;
@@ -304,18 +326,9 @@ RoundTripResult RunDriver(Layer layer, Style style, const Endpoints& e, uint64_t
         if (si.valid_data) box.Put(x, SteadyNowNs());
     };
     raw.reader->set_listener(&listener, fdds::StatusMask::data_available());
-    for (uint64_t i = 0; i < total; ++i) {
-      req.stamp_ns(static_cast<int64_t>(i));
-      const int64_t t0 = SteadyNowNs();
-      raw.writer->write(&req);
-      int64_t at = 0;
-      bool got = false;
-      while (!got && box.Get(rep, at, kTimeoutS)) got = rep.stamp_ns() == static_cast<int64_t>(i);
-      if (got)
-        record(i, t0, at);
-      else if (i >= warmup)
-        ++result.lost;
-    }
+    RoundTrips(
+        total, warmup, send,
+        [&](uint64_t i, int64_t* at) { return FromMailbox(box, i, at, kTimeoutS); }, &result);
     raw.reader->set_listener(nullptr);
   }
   return result;

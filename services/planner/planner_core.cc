@@ -1,4 +1,5 @@
 #include "planner_core.h"
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <chrono>
@@ -203,6 +204,15 @@ std::map<uint32_t, planning::RoleSlot> PlannerCore::Roles(
   }
   *formation = planning::AssignRoles(c_.base, link_, positions, targets, c_.role_options,
                                      formation_.Empty() ? nullptr : &formation_);
+  if (spdlog::should_log(spdlog::level::debug)) {
+    std::string d;
+    for (size_t g = 0; g < targets.size() && g < formation->sensors.size(); ++g)
+      d += fmt::format(" | target {} at ({:.0f}, {:.0f}) worth {:.3f}: {} sensors, {} relays", g,
+                       targets[g].mean[0], targets[g].mean[1],
+                       planning::TargetValue(targets[g], c_.role_options), formation->sensors[g],
+                       formation->relays[g]);
+    spdlog::debug("epoch {}: formation worth {:.3f}{}", k, formation->value, d);
+  }
   for (size_t i = 0; i < ids.size() && i < formation->vehicle.size(); ++i)
     out[ids[i]] = formation->vehicle[i];
   return out;
@@ -418,7 +428,10 @@ std::vector<planning::TargetPrior> PlannerCore::ValueTargets(
   for (size_t g = 0; g < out.size() && g < target_ids.size(); ++g) {
     auto it = estimates_.find(target_ids[g]);
     if (target_ids[g] == 0 || it == estimates_.end()) continue;
+    int64_t newest = 0;
+    for (const auto& [batch, e] : it->second) newest = std::max(newest, e.stamp_ns);
     for (const auto& [batch, e] : it->second) {
+      if (static_cast<double>(newest - e.stamp_ns) / kNs > c_.value_staleness_s) continue;
       const Eigen::Matrix2d p = e.cov.topLeftCorner<2, 2>();
       if (p.allFinite() && p.trace() > out[g].cov.topLeftCorner<2, 2>().trace())
         out[g].cov.topLeftCorner<2, 2>() = 0.5 * (p + p.transpose());

@@ -54,6 +54,10 @@ struct PlannerConfig {
   double state_timeout_s = 30.0;
   /// Prefer the batch estimate when it is no older than the UKF's by more than this [s].
   double batch_preference_s = 10.0;
+  /// A target's formation value takes the less certain of its UKF and batch estimates, except one
+  /// older than the other by more than this [clock s]: a stale estimate's covariance is no
+  /// longer the target's.
+  double value_staleness_s = 60.0;
   /// Where to look before the fusion center has an estimate: priors of expected emitters (the
   /// mission's search area). An emitter's prior is dropped once an estimate of its id arrives.
   struct SearchPrior {

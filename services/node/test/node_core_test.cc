@@ -14,6 +14,8 @@ std::string ErrorOf(const std::string& yaml, NodeOptions o = {}) {
     Plan(yaml, o);
   } catch (const ConfigError& e) {
     return e.what();
+  } catch (const std::invalid_argument& e) {  // --services
+    return std::string("usage: ") + e.what();
   }
   return "";
 }
@@ -75,7 +77,10 @@ TEST(NodeCore, ABadNodeSectionFailsInOneLineNamingTheKey) {
   EXPECT_NE(ErrorOf("node_id: 1\nsim: {}\n").find("no service to run"), std::string::npos);
   NodeOptions o;
   o.services = {"sim"};
-  EXPECT_NE(ErrorOf("planner: {}\n", o).find("'sim' (--services) is not a service"),
+  EXPECT_NE(ErrorOf("planner: {}\n", o).find("usage: --services: 'sim' is not a service"),
+            std::string::npos);
+  o.services = {"planner", "planner"};
+  EXPECT_NE(ErrorOf("planner: {}\n", o).find("usage: --services: 'planner' is named twice"),
             std::string::npos);
 }
 
