@@ -2,7 +2,7 @@
 # ends (serial, UDP, SocketCAN, Unix seqpacket, pseudo-terminals). I/O only at this layer; the
 # codecs are in common/protocol.
 meshsense_library(autopilot
-  SOURCES channel.cc mavlink_link.cc can_link.cc
+  SOURCES channel.cc can_channel.cc mavlink_link.cc can_link.cc
   PUBLIC_DEPS meshsense::protocol meshsense::io meshsense::util)
 
 meshsense_test(can_frames_transport_test

@@ -1,7 +1,7 @@
 # Estimation core (issue 3): EKF, UKF, particle filter, bearings-only filters, Ceres batch smoother,
 # consistency and Cramer-Rao bounds, measurement simulator. Eigen and Ceres only: no DDS, no I/O.
 meshsense_library(estimation
-  SOURCES estimator.cc ekf.cc ukf.cc pf.cc bearings.cc batch.cc batch_cost.cc consistency.cc simulate.cc
+  SOURCES estimator.cc ekf.cc ukf.cc pf.cc bearings.cc batch.cc batch_cost.cc batch_covariance.cc batch_starts.cc consistency.cc simulate.cc
           gaussian_sum.cc
   PUBLIC_DEPS meshsense::models Eigen3::Eigen Ceres::ceres)
 

@@ -5,13 +5,11 @@
 #include <numeric>
 #include <tuple>
 
-#include <ceres/covariance.h>
 #include <ceres/loss_function.h>
 #include <ceres/normal_prior.h>
 #include <ceres/problem.h>
 #include <ceres/solver.h>
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
 namespace meshsense::estimation {
@@ -204,149 +202,6 @@ void BatchSmoother::PrepareArrays() {
     z_[i] = m.rssi_dbm;
     w_[i] = m.r_db2 > 0 ? 1.0 / std::sqrt(m.r_db2) : w0;
   }
-}
-
-Mat4 BatchSmoother::InformationMatrix(const Vec4& x) const {
-  // Gauss-Newton information J^T J of the measurements at x (robust weights included).
-  if (sx_.empty()) return Mat4::Zero();
-  RssiBatchCost cost(sx_.data(), sy_.data(), sz_.data(), z_.data(), w_.data(),
-                     static_cast<int>(sx_.size()), options_.loss, options_.loss_scale);
-  return cost.Information(x.data());
-}
-
-bool BatchSmoother::ComputeCovariance(const Vec4& x, const Mat4& data_info,
-                                      const Mat4& prior_sqrt_info, Mat4* cov,
-                                      bool* fallback) const {
-  // The covariance depends on the measurements only through J^T J, so ceres::Covariance is run on
-  // an information-equivalent problem: one 4-residual block R (x - x*) with R^T R = J^T J (from
-  // the eigen-decomposition, which exists even when J^T J is singular), plus the prior block.
-  // That gives the same result as on the full problem without Ceres rebuilding and factorising
-  // the n x 4 Jacobian (tested in batch_test.cc).
-  Mat4 total = data_info;
-  if (options_.use_prior) total += prior_sqrt_info.transpose() * prior_sqrt_info;
-  Eigen::SelfAdjointEigenSolver<Mat4> total_es(0.5 * (total + total.transpose()));
-  if (total_es.info() != Eigen::Success || !total_es.eigenvalues().allFinite()) return false;
-  const Vec4 ev = total_es.eigenvalues();
-  const double max_ev = ev.cwiseAbs().maxCoeff();
-  // Ceres's own test (DENSE_SVD, null_space_rank 0) fails when min / max eigenvalue < 1e-14. Test
-  // first, so that Ceres does not log an error for a case that is handled here.
-  constexpr double kMinReciprocalCondition = 1e-14;
-  if (max_ev > 0 && ev.minCoeff() > kMinReciprocalCondition * max_ev) {
-    Eigen::SelfAdjointEigenSolver<Mat4> es(0.5 * (data_info + data_info.transpose()));
-    const Mat4 r =
-        es.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() * es.eigenvectors().transpose();
-    Vec4 xs = x;
-    ceres::Problem::Options popt;
-    popt.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-    ceres::Problem problem(popt);
-    problem.AddResidualBlock(new ceres::NormalPrior(r, x), nullptr, xs.data());
-    if (options_.use_prior) {
-      problem.AddResidualBlock(new ceres::NormalPrior(prior_sqrt_info, prior_mean_), nullptr,
-                               xs.data());
-    }
-    ceres::Covariance::Options copt;
-    copt.algorithm_type = ceres::DENSE_SVD;
-    copt.null_space_rank = 0;
-    copt.min_reciprocal_condition_number = kMinReciprocalCondition;
-    copt.num_threads = 1;
-    ceres::Covariance covariance(copt);
-    const std::vector<std::pair<const double*, const double*>> blocks = {{xs.data(), xs.data()}};
-    Mat4 c;
-    if (covariance.Compute(blocks, &problem) &&
-        covariance.GetCovarianceBlock(xs.data(), xs.data(), c.data()) &&
-        SymmetrizeAndCheck<4>(&c)) {
-      *cov = c;
-      *fallback = false;
-      return true;
-    }
-  }
-  // Fallback: eigenvalues floored relative to the largest, so unobservable directions get a
-  // large (not infinite, not zero) variance.
-  if (!(max_ev > 0)) return false;
-  const Vec4 inv = ev.cwiseMax(max_ev * kMinReciprocalCondition).cwiseInverse();
-  Mat4 c = total_es.eigenvectors() * inv.asDiagonal() * total_es.eigenvectors().transpose();
-  if (!SymmetrizeAndCheck<4>(&c)) return false;
-  *cov = c;
-  *fallback = true;
-  return true;
-}
-
-std::vector<Vec4> BatchSmoother::GridStarts(int starts) const {
-  std::vector<Vec4> out;
-  const size_t n = sx_.size();
-  if (n == 0 || starts <= 0 || !(options_.search_spacing_m > 0)) return out;
-  const size_t stride = std::max<size_t>(1, n / std::max(1, options_.search_max_measurements));
-  Eigen::Vector2d c = Eigen::Vector2d::Zero();
-  for (size_t i = 0; i < n; ++i) c += Eigen::Vector2d(sx_[i], sy_[i]);
-  c /= static_cast<double>(n);
-  // Prior on (kappa, alpha) and on position, as information (the conditional form is not needed
-  // for a coarse search; the thesis P0 is diagonal).
-  Eigen::Matrix2d lr = Eigen::Matrix2d::Zero();
-  Eigen::Matrix2d lp = Eigen::Matrix2d::Zero();
-  if (options_.use_prior) {
-    const Mat4 info = prior_cov_.inverse();
-    lp = info.topLeftCorner<2, 2>();
-    lr = info.bottomRightCorner<2, 2>();
-  }
-  const Eigen::Vector2d mr = prior_mean_.tail<2>();
-  const Eigen::Vector2d mp = prior_mean_.head<2>();
-  const double scale = static_cast<double>(stride);
-  struct Cell {
-    Eigen::Vector2d p;
-    Eigen::Vector2d theta;
-    double cost;
-  };
-  std::vector<Cell> cells;
-  const double sp = options_.search_spacing_m, r0 = options_.search_radius_m;
-  const double dy = sp * std::sqrt(3.0) / 2.0;
-  const int rows = static_cast<int>(std::floor(r0 / dy));
-  const int cols = static_cast<int>(std::floor(r0 / sp)) + 1;
-  for (int i = -rows; i <= rows; ++i) {
-    for (int j = -cols; j <= cols; ++j) {
-      const Eigen::Vector2d off(j * sp + ((i & 1) ? 0.5 * sp : 0.0), i * dy);
-      if (off.norm() > r0) continue;
-      const Eigen::Vector2d p = c + off;
-      // h = kappa - 10 alpha l: linear in theta = (kappa, alpha) with row g = [1, -10 l].
-      Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
-      Eigen::Vector2d b = Eigen::Vector2d::Zero();
-      double zz = 0;
-      for (size_t k = 0; k < n; k += stride) {
-        const double dx = p[0] - sx_[k], dyy = p[1] - sy_[k];
-        const double r2 = std::max(kMinR2, dx * dx + dyy * dyy + sz_[k] * sz_[k]);
-        const double l = 0.5 * kInvLn10 * std::log(r2);
-        const double w2 = w_[k] * w_[k];
-        const Eigen::Vector2d g(1.0, -10.0 * l);
-        a.noalias() += w2 * g * g.transpose();
-        b += w2 * z_[k] * g;
-        zz += w2 * z_[k] * z_[k];
-      }
-      a *= scale;
-      b *= scale;
-      zz *= scale;
-      const Eigen::Matrix2d h = a + lr;
-      const double det = h(0, 0) * h(1, 1) - h(0, 1) * h(1, 0);
-      if (!(det > 0)) continue;
-      const Eigen::Vector2d rhs = b + lr * mr;
-      Eigen::Vector2d th(h(1, 1) * rhs[0] - h(0, 1) * rhs[1], h(0, 0) * rhs[1] - h(1, 0) * rhs[0]);
-      th /= det;
-      th[1] = std::clamp(th[1], options_.alpha_min, options_.alpha_max);
-      const Eigen::Vector2d dr = th - mr, dp = p - mp;
-      const double cost = zz - 2.0 * th.dot(b) + th.dot(a * th) + dr.dot(lr * dr) + dp.dot(lp * dp);
-      cells.push_back(Cell{p, th, cost});
-    }
-  }
-  std::sort(cells.begin(), cells.end(),
-            [](const Cell& x, const Cell& y) { return x.cost < y.cost; });
-  // The best cells, at least 4 grid spacings apart.
-  const double sep2 = 16.0 * sp * sp;
-  for (const Cell& cell : cells) {
-    bool far = true;
-    for (const Vec4& o : out) far = far && (o.head<2>() - cell.p).squaredNorm() > sep2;
-    if (!far) continue;
-    out.push_back(Vec4(cell.p[0], cell.p[1], cell.theta[0], cell.theta[1]));
-    if (static_cast<int>(out.size()) >= starts) break;
-  }
-  return out;
 }
 
 namespace {

@@ -2,7 +2,7 @@
 # information), the GA, the hierarchical / centralised planners and the receding-horizon loop.
 # Pure C++ and Eigen: no DDS, no I/O.
 meshsense_library(planning
-  SOURCES scenario.cc utility.cc full_mi.cc ga.cc planner.cc roles.cc
+  SOURCES scenario.cc utility.cc full_mi.cc ga.cc planner.cc centralised.cc roles.cc
   PUBLIC_DEPS meshsense::models Eigen3::Eigen)
 # The utility's filter kernel has AVX2 / AVX-512 clones that must round exactly like the baseline
 # build (docs/planning.md, "Scale"): no fused multiply-adds.

@@ -36,6 +36,15 @@ std::optional<int> WaitExit(pid_t pid, double timeout_s) {
   }
 }
 
+int Terminate(pid_t pid, double grace_s, bool group) {
+  if (pid <= 0) return -1;
+  const pid_t target = group ? -pid : pid;
+  kill(target, SIGTERM);
+  if (auto code = WaitExit(pid, grace_s)) return *code;
+  kill(target, SIGKILL);
+  return WaitExit(pid, 5.0).value_or(-1);
+}
+
 namespace {
 
 int OpenOutput(const std::string& path, bool append, const std::string& program) {

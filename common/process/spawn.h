@@ -36,6 +36,11 @@ int ExitCode(int wait_status);
 /// code, or nullopt while it still runs. A pid that is not (or no longer) our child: -1.
 std::optional<int> WaitExit(pid_t pid, double timeout_s);
 
+/// Stops the child `pid` (with `group`, its process group): SIGTERM, then SIGKILL if it has not
+/// exited after grace_s (then waited for up to 5 s more). Its exit code; -1 if it was not our child
+/// or would not die.
+int Terminate(pid_t pid, double grace_s, bool group = false);
+
 /// Seconds on the monotonic clock.
 double MonotonicS();
 

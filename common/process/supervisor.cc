@@ -77,11 +77,7 @@ void Supervisor::Stop(const std::string& name, double grace_s) {
     if (p.spec.name != name) continue;
     p.wanted = false;
     if (p.pid <= 0) continue;
-    kill(-p.pid, SIGTERM);
-    if (!WaitGone(p.pid, grace_s)) {
-      kill(-p.pid, SIGKILL);
-      WaitGone(p.pid, 5.0);
-    }
+    Terminate(p.pid, grace_s, /*group=*/true);
     p.pid = -1;
   }
 }

@@ -1,5 +1,5 @@
 meshsense_library(service
-  SOURCES health.cc service.cc notify_listener.cc journal_config.cc
+  SOURCES health.cc service.cc journal_config.cc
   PUBLIC_DEPS meshsense::dds meshsense::io meshsense::util meshsense::validate CLI11::CLI11
   PRIVATE_DEPS PkgConfig::SYSTEMD)
 

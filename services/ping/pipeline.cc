@@ -44,6 +44,7 @@
 #include "common/dds/loop.h"
 #include "common/io/serial.h"
 #include "common/models/rssi.h"
+#include "common/process/notify_listener.h"
 #include "common/process/spawn.h"
 #include "common/util/clock.h"
 #include "common/util/units.h"
@@ -82,34 +83,18 @@ class Child {
  public:
   Child(const std::string& binary, const std::string& config, const std::string& dir,
         const std::string& name)
-      : log_(dir + "/" + name + ".log") {
-    const std::string sock = dir + "/" + name + ".notify";
-    fd_ = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    std::strncpy(addr.sun_path, sock.c_str(), sizeof(addr.sun_path) - 1);
-    if (fd_ < 0 || bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0)
-      throw std::runtime_error("cannot bind a notify socket at " + sock);
+      : log_(dir + "/" + name + ".log"), notify_(dir + "/" + name + ".notify") {
     process::SpawnOptions o;
-    o.env["NOTIFY_SOCKET"] = sock;
+    o.env["NOTIFY_SOCKET"] = notify_.path();
     o.stdout_path = o.stderr_path = log_;
     pid_ = process::Spawn({binary, "--config", config}, o);
   }
-  ~Child() {
-    Stop();
-    if (fd_ >= 0) close(fd_);
-  }
+  ~Child() { Stop(); }
   bool WaitReady(double timeout_s) {
     const int64_t deadline = SteadyNowNs() + static_cast<int64_t>(timeout_s * 1e9);
-    char buf[512];
     while (SteadyNowNs() < deadline) {
-      timeval tv{0, 100'000};
-      setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
-      const ssize_t n = recv(fd_, buf, sizeof(buf) - 1, 0);
-      if (n > 0 && std::string(buf, static_cast<size_t>(n)).find("READY=1") != std::string::npos)
-        return true;
-      int st = 0;
-      if (waitpid(pid_, &st, WNOHANG) == pid_) {
+      if (notify_.WaitFor("READY=1", 0.1)) return true;
+      if (process::WaitExit(pid_, 0)) {  // it exited before it was ready
         pid_ = -1;
         return false;
       }
@@ -117,18 +102,7 @@ class Child {
     return false;
   }
   void Stop() {
-    if (pid_ <= 0) return;
-    kill(pid_, SIGTERM);
-    for (int i = 0; i < 500; ++i) {
-      int st = 0;
-      if (waitpid(pid_, &st, WNOHANG) == pid_) {
-        pid_ = -1;
-        return;
-      }
-      usleep(10'000);
-    }
-    kill(pid_, SIGKILL);
-    waitpid(pid_, nullptr, 0);
+    process::Terminate(pid_, 5.0);
     pid_ = -1;
   }
   /// CPU time the process used so far [s] (user + system).
@@ -154,8 +128,8 @@ class Child {
 
  private:
   pid_t pid_ = -1;
-  int fd_ = -1;
   std::string log_;
+  NotifyListener notify_;
 };
 
 // The simulated aircraft: a slow circle; the lines' RSSI follows the model along it.

@@ -1,5 +1,5 @@
 meshsense_library(planner_core
-  SOURCES planner_core.cc search_priors.cc
+  SOURCES planner_core.cc planner_scenario.cc search_priors.cc
   PUBLIC_DEPS meshsense::planning meshsense::models meshsense::util)
 
 # The DDS inputs (validated, then handed to the core): shared by the node and the fuzz targets.

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "common/service/notify_listener.h"
+#include "common/process/notify_listener.h"
 
 namespace meshsense::testing {
 

@@ -75,9 +75,11 @@ add_library(fuzz_consumers STATIC
   ${MSG_SOURCES}
   ${S}/common/validate/validate.cc
   ${S}/common/service/health.cc ${S}/common/util/log.cc ${S}/common/util/thread.cc
-  ${S}/services/planner/planner_core.cc ${S}/services/planner/planner_inputs.cc
+  ${S}/services/planner/planner_core.cc ${S}/services/planner/planner_scenario.cc
+  ${S}/services/planner/planner_inputs.cc
   ${S}/common/planning/scenario.cc ${S}/common/planning/utility.cc
   ${S}/common/planning/full_mi.cc ${S}/common/planning/ga.cc ${S}/common/planning/planner.cc
+  ${S}/common/planning/centralised.cc
   ${S}/common/planning/roles.cc
   ${S}/services/gateway/gateway_core.cc
   ${S}/services/fusion/fusion_core.cc ${S}/services/fusion/seq_set.cc

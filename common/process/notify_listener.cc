@@ -1,4 +1,4 @@
-#include "common/service/notify_listener.h"
+#include "common/process/notify_listener.h"
 
 #include <poll.h>
 #include <stdlib.h>
