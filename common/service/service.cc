@@ -152,7 +152,10 @@ void Service::HealthThread() {
       h.rss_bytes(ResidentBytes());
       // Remote DDS participants this one knows (how far discovery got, docs/operations.md).
       if (participant_) health_.Set("dds_participants", participant_->Participants());
-      for (const auto& g : gauges_) g(health_);
+      {
+        std::lock_guard<std::mutex> lock(gauges_mutex_);
+        for (const auto& g : gauges_) g(health_);
+      }
       health_.FillCounters(&h);
       writer->Write(h);
       next_health += period_ns;
@@ -236,7 +239,10 @@ int ServiceMain(int argc, char** argv, const ServiceSpec& spec,
     std::cerr << program << ": error: " << e.what() << std::endl;
     rc = 1;
   }
-  if (service) service->loop().DetachAll();
+  if (service) {
+    service->loop().DetachAll();
+    service->DropGauges();  // a gauge that outlived its node was a use after free (a crash on stop)
+  }
   node.reset();
   done.store(true);
   if (signal_thread.joinable()) signal_thread.join();

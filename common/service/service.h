@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -78,7 +79,16 @@ class Service {
   dds::Loop& loop() { return loop_; }
   /// Runs `gauge` on the health thread just before each ServiceHealth sample is filled (gauges
   /// read from DDS status, such as a reader's matched writers). Call before Start().
-  void OnHealth(std::function<void(Health&)> gauge) { gauges_.push_back(std::move(gauge)); }
+  void OnHealth(std::function<void(Health&)> gauge) {
+    std::lock_guard<std::mutex> lock(gauges_mutex_);
+    gauges_.push_back(std::move(gauge));
+  }
+  /// Forgets every gauge: ServiceMain calls it before the node that registered them goes (the
+  /// health thread keeps reporting while the service stops, and a gauge reads the node).
+  void DropGauges() {
+    std::lock_guard<std::mutex> lock(gauges_mutex_);
+    gauges_.clear();
+  }
 
   /// Blocks (on the loop) until the clock is valid or the service is stopping; false if stopping
   /// or `timeout_s` of wall time passed. Only needed with `clock: sim`.
@@ -112,6 +122,7 @@ class Service {
   std::atomic<bool> health_stop_{false};
   std::atomic<bool> failed_{false};
   double health_period_s_ = 1.0;
+  std::mutex gauges_mutex_;  // gauges_ is read on the health thread
   std::vector<std::function<void(Health&)>> gauges_;
   int64_t started_steady_ns_ = 0;
   uint64_t watchdog_usec_ = 0;
