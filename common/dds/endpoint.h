@@ -35,6 +35,12 @@ struct EndpointOptions {
     o.topic = std::move(name);
     return o;
   }
+  /// The topic's own endpoint with another XML profile (a particular reader's QoS).
+  static EndpointOptions Profile(std::string name) {
+    EndpointOptions o;
+    o.profile = std::move(name);
+    return o;
+  }
   /// A writer speaking for node `node` (its partition "n<node>"): a test rig or tool standing in
   /// for that node's service.
   static EndpointOptions AsNode(uint32_t node) {

@@ -128,9 +128,9 @@ class FusionNode final : public Node {
       spdlog::info("fusion: resumed from {}: {} measurements of {} emitters in {:.3f} s",
                    options_.core.journal.path, core_->replayed(), core_->emitters(),
                    (SteadyNowNs() - t0) * 1e-9);
-    dds::EndpointOptions live;
-    live.profile = "RssiMeasurement_fusion";  // a deep queue (deploy/qos/meshsense.xml)
-    rssi_reader_ = std::make_unique<dds::Reader<msg::RssiMeasurement>>(s.participant(), live);
+    // A deep queue (deploy/qos/meshsense.xml).
+    rssi_reader_ = std::make_unique<dds::Reader<msg::RssiMeasurement>>(
+        s.participant(), dds::EndpointOptions::Profile("RssiMeasurement_fusion"));
     batch_reader_ = std::make_unique<dds::Reader<msg::MeasurementBatch>>(s.participant());
     heartbeat_reader_ = std::make_unique<dds::Reader<msg::Heartbeat>>(s.participant());
     estimate_writer_ = std::make_unique<dds::Writer<msg::TargetEstimate>>(s.participant());

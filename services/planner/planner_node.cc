@@ -72,24 +72,13 @@ PlannerConfig ConfigFrom(const Config& c, uint32_t node_id) {
   return p;
 }
 
-namespace {
-
-// A reader profile of deploy/qos/meshsense.xml other than the topic's own.
-dds::EndpointOptions Profile(const char* name) {
-  dds::EndpointOptions o;
-  o.profile = name;
-  return o;
-}
-
-}  // namespace
-
 PlannerNode::PlannerNode(Service& s)
     : s_(s),
       core_(ConfigFrom(s.section(), s.node_id())),
       states_(s.participant()),
       plans_in_(s.participant()),
-      estimates_(s.participant(), Profile("TargetEstimate_planner")),
-      links_(s.participant(), Profile("LinkModel_planner")),
+      estimates_(s.participant(), dds::EndpointOptions::Profile("TargetEstimate_planner")),
+      links_(s.participant(), dds::EndpointOptions::Profile("LinkModel_planner")),
       plans_out_(s.participant()) {
   const Config& c = s.section();
   // The optimiser's budget in clock seconds (wall = budget / sim speed): an epoch that runs out of

@@ -102,9 +102,7 @@ TEST(QosProfiles, PlannersReadEstimatesAndLinkModelsBestEffortFromReliableWriter
     EXPECT_EQ(rq.history().depth, 1);
   }
   Writer<msg::TargetEstimate> w(ground);
-  EndpointOptions planner;
-  planner.profile = "TargetEstimate_planner";
-  Reader<msg::TargetEstimate> r(aircraft, planner);
+  Reader<msg::TargetEstimate> r(aircraft, EndpointOptions::Profile("TargetEstimate_planner"));
   const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   while ((w.Matched() < 1 || r.Matched() < 1) && std::chrono::steady_clock::now() < end)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
