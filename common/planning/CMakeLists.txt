@@ -2,11 +2,12 @@
 # information), the GA, the hierarchical / centralised planners and the receding-horizon loop.
 # Pure C++ and Eigen: no DDS, no I/O.
 meshsense_library(planning
-  SOURCES scenario.cc utility.cc full_mi.cc ga.cc planner.cc centralised.cc roles.cc
+  SOURCES scenario.cc utility.cc utility_kernel.cc utility_reference.cc full_mi.cc ga.cc planner.cc centralised.cc roles.cc
   PUBLIC_DEPS meshsense::models Eigen3::Eigen)
 # The utility's filter kernel has AVX2 / AVX-512 clones that must round exactly like the baseline
 # build (docs/planning.md, "Scale"): no fused multiply-adds.
-set_source_files_properties(utility.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The evaluator and the reference keep the same flag, so that the split changed no rounding.
+set_source_files_properties(utility.cc utility_kernel.cc utility_reference.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # The eval-utility document (docs/contracts.md), kept out of the core so it needs no JSON library.
 meshsense_library(planning_json

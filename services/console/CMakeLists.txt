@@ -3,7 +3,7 @@
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)
 
 meshsense_library(console_core
-  SOURCES console_core.cc
+  SOURCES console_core.cc console_snapshot.cc
   PUBLIC_DEPS meshsense::msg meshsense::models nlohmann_json::nlohmann_json)
 
 # The page's files, embedded in the binary at build time (nothing is read or fetched at run time).

@@ -78,6 +78,7 @@ add_library(fuzz_consumers STATIC
   ${S}/services/planner/planner_core.cc ${S}/services/planner/planner_scenario.cc
   ${S}/services/planner/planner_inputs.cc
   ${S}/common/planning/scenario.cc ${S}/common/planning/utility.cc
+  ${S}/common/planning/utility_kernel.cc ${S}/common/planning/utility_reference.cc
   ${S}/common/planning/full_mi.cc ${S}/common/planning/ga.cc ${S}/common/planning/planner.cc
   ${S}/common/planning/centralised.cc
   ${S}/common/planning/roles.cc
