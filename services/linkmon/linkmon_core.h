@@ -1,8 +1,8 @@
 #pragma once
 // The link monitor's inputs, free of DDS endpoints: heartbeats of the other nodes (validated,
-// then per-link delivery and, with the fit on, (distance, delivered) observations) and this
-// vehicle's own VehicleState (its position for the distances). The node and the fuzz targets run
-// the same code.
+// then per-link delivery and, with the fit on, (distance, delivered) observations of the
+// heartbeats that crossed one hop) and this vehicle's own VehicleState (its position for the
+// distances). The node and the fuzz targets run the same code.
 
 #include <cstdint>
 #include <map>
@@ -41,12 +41,27 @@ class LinkmonCore {
   const std::map<uint32_t, mesh::DeliveryTracker>& links() const { return links_; }
   const mesh::LinkObservations& observations() const { return observations_; }
 
+  /// Whether `node`'s heartbeats must have come over the direct link, whatever the link model:
+  /// no chain of the nodes heard within window_s of `now_ns` joins it to this node with every hop
+  /// shorter than the direct distance. A relayed route delivers better than the direct link only
+  /// if each of its hops is shorter (delivery falls with distance, and a route delivers at most
+  /// what its worst hop does), and the mesh routes by delivery. Only such heartbeats are
+  /// observations of the link model (docs/operations.md, "Link-model fit"). False for a node
+  /// never heard.
+  bool CertainlyDirect(uint32_t node, int64_t now_ns) const;
+
  private:
   LinkmonOptions o_;
   Health& health_;
   bool have_state_ = false;
   Eigen::Vector3d state_position_ = Eigen::Vector3d::Zero();
   std::map<uint32_t, mesh::DeliveryTracker> links_;
+  struct Heard {
+    Eigen::Vector3d position;
+    int64_t at_ns = 0;
+    bool direct = false;  // its last heartbeat was certainly direct
+  };
+  std::map<uint32_t, Heard> heard_;  // every node's last heartbeat position
   mesh::LinkObservations observations_;
 };
 
