@@ -3,6 +3,7 @@
 #include <zstd.h>
 
 #include <cstring>
+#include <map>
 #include <set>
 
 #include "common/io/crc32c.h"
@@ -36,6 +37,17 @@ class Cursor {
   }
   std::string Str() { return std::string(Take(Le<uint32_t>())); }
   std::string_view Rest() { return Take(b_.size() - pos_); }
+  // A map<uint16, uint64> as MCAP writes one: its byte length, then (key, value) pairs.
+  std::map<uint16_t, uint64_t> U16U64Map(const char* what) {
+    const std::string_view bytes = Take(Le<uint32_t>());
+    Cursor m(bytes, what, offset() - bytes.size());
+    std::map<uint16_t, uint64_t> out;
+    while (!m.empty()) {
+      const auto key = m.Le<uint16_t>();
+      out[key] = m.Le<uint64_t>();
+    }
+    return out;
+  }
   bool empty() const { return pos_ == b_.size(); }
   uint64_t offset() const { return offset_ + pos_; }
 
@@ -83,11 +95,7 @@ Statistics ParseStatistics(std::string_view content, uint64_t offset) {
   s.chunk_count = c.Le<uint32_t>();
   s.message_start_time = c.Le<uint64_t>();
   s.message_end_time = c.Le<uint64_t>();
-  Cursor m(c.Take(c.Le<uint32_t>()), "Statistics channel counts", c.offset());
-  while (!m.empty()) {
-    const auto channel = m.Le<uint16_t>();
-    s.channel_message_counts[channel] = m.Le<uint64_t>();
-  }
+  s.channel_message_counts = c.U16U64Map("Statistics channel counts");
   return s;
 }
 
@@ -98,11 +106,7 @@ ChunkIndex ParseChunkIndex(std::string_view content, uint64_t offset) {
   i.message_end_time = c.Le<uint64_t>();
   i.chunk_start_offset = c.Le<uint64_t>();
   i.chunk_length = c.Le<uint64_t>();
-  Cursor m(c.Take(c.Le<uint32_t>()), "Chunk Index offsets", c.offset());
-  while (!m.empty()) {
-    const auto channel = m.Le<uint16_t>();
-    i.message_index_offsets[channel] = m.Le<uint64_t>();
-  }
+  i.message_index_offsets = c.U16U64Map("Chunk Index offsets");
   i.message_index_length = c.Le<uint64_t>();
   i.compression = c.Str();
   i.compressed_size = c.Le<uint64_t>();
