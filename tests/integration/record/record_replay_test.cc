@@ -8,16 +8,22 @@
 // arrive) and every solve ends with a polish to machine precision, so the solves that ran before
 // (which depend on timing) do not show in the result.
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
 #include <gtest/gtest.h>
 
 #include "common/dds/raw.h"
 #include "common/mcap/reader.h"
+#include "meshsense/msg/mesh.h"
 #include "tests/integration/datapath/datapath_harness.h"
 
 namespace meshsense::testing {
@@ -27,6 +33,49 @@ using Counters = std::map<std::string, uint64_t>;
 
 const std::vector<Emitter> kEmitters = {{11, 100.0, -50.0}, {12, 80.0, 160.0}};
 constexpr uint64_t kLines = 1500;  // 7.5 s at 200 lines/s
+
+// The aircraft's link monitor, as deployed: its node's Heartbeat twice a second. Fusion asks for
+// the measurements after the highest it holds when it hears a node that sends nothing live, so a
+// lost last RssiMeasurement (best effort) is backfilled as in flight; without a heartbeat nothing
+// can show that it is missing.
+class HeartbeatSender {
+ public:
+  HeartbeatSender(dds::Participant& p, uint32_t node) : writer_(p), node_(node) {
+    thread_ = std::thread([this] { Run(); });
+  }
+  ~HeartbeatSender() {
+    {
+      std::lock_guard<std::mutex> l(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+
+ private:
+  void Run() {
+    std::unique_lock<std::mutex> l(mu_);
+    for (uint32_t seq = 1; !stop_; ++seq) {
+      msg::Heartbeat h;
+      h.node_id(node_);
+      h.seq(seq);
+      h.stamp_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                     std::chrono::system_clock::now().time_since_epoch())
+                     .count());
+      h.z_m(100);
+      h.period_ms(500);
+      writer_.Write(h);
+      cv_.wait_for(l, std::chrono::milliseconds(500), [this] { return stop_; });
+    }
+  }
+
+  dds::Writer<msg::Heartbeat> writer_;
+  uint32_t node_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool stop_ = false;
+  std::thread thread_;
+};
 
 uint64_t At(const Counters& c, const std::string& k) {
   auto it = c.find(k);
@@ -101,6 +150,8 @@ TEST(record_replay, ReplayedMeasurementsIntoAFreshFusionGiveTheRecordedFinalBatc
     ASSERT_TRUE(health.WaitFor(
         "ingest", [&](const Counters& c) { return At(c, "last_seq") >= kLines; }, 30));
     flight.SetWriting(false);
+    dds::Participant aircraft(NodeOptions(rig.domain, 1));  // only node 1 may speak for node 1
+    HeartbeatSender heartbeats(aircraft, 1);
     const uint64_t n = [&] {
       health.WaitFor(
           "ingest", [&](const Counters& c) { return At(c, "last_seq") >= flight.lines(); }, 10);
@@ -109,6 +160,10 @@ TEST(record_replay, ReplayedMeasurementsIntoAFreshFusionGiveTheRecordedFinalBatc
     ASSERT_TRUE(health.WaitFor(
         "fusion", [&](const Counters& c) { return At(c, "held") == n && At(c, "missing") == 0; },
         30))
+        << rig.fusion->Log();
+    // The heartbeats were heard: with nothing live, fusion asks for what may follow its highest.
+    EXPECT_TRUE(health.WaitFor(
+        "fusion", [](const Counters& c) { return At(c, "backfill_requests") >= 1; }, 15))
         << rig.fusion->Log();
     per_emitter = flight.lines_per_emitter();
     ASSERT_TRUE(WaitBatch(est, per_emitter, 30)) << rig.fusion->Log();
