@@ -2,7 +2,6 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -16,113 +15,21 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "common/io/crc32c.h"
+#include "common/io/journal_format.h"
 #include "common/util/thread.h"
 
 namespace meshsense::io {
 
 static_assert(std::endian::native == std::endian::little, "the journal format is little-endian");
 
-namespace {
-
-constexpr char kMagic[8] = {'M', 'S', 'J', 'O', 'U', 'R', 'N', '1'};
-constexpr uint16_t kRecordMagic = 0x5AA5;
-
-std::string Errno(const std::string& what, const std::string& path) {
-  return "journal " + path + ": " + what + ": " + std::strerror(errno);
-}
-
-uint16_t Load16(const char* p) {
-  uint16_t v;
-  std::memcpy(&v, p, 2);
-  return v;
-}
-uint32_t Load32(const char* p) {
-  uint32_t v;
-  std::memcpy(&v, p, 4);
-  return v;
-}
-
-uint32_t RecordCrc(const char* header4, const char* payload, size_t n) {
-  return Crc32c(payload, n, Crc32c(header4, 4));
-}
-
-// Size of the valid record at data[o], or 0.
-size_t ValidAt(const char* data, uint64_t size, uint64_t o, size_t max_payload) {
-  if (o + Journal::kRecordHeader > size) return 0;
-  const char* p = data + o;
-  if (Load16(p) != kRecordMagic) return 0;
-  const size_t len = Load16(p + 2);
-  if (len > max_payload || o + Journal::kRecordHeader + len > size) return 0;
-  if (Load32(p + 4) != RecordCrc(p, p + Journal::kRecordHeader, len)) return 0;
-  return Journal::kRecordHeader + len;
-}
-
-bool WriteAll(int fd, const char* p, size_t n, uint64_t offset) {
-  while (n > 0) {
-    const ssize_t w = pwrite(fd, p, n, static_cast<off_t>(offset));
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      return false;
-    }
-    p += w;
-    n -= static_cast<size_t>(w);
-    offset += static_cast<uint64_t>(w);
-  }
-  return true;
-}
-
-void MakeHeader(char* header, uint32_t kind) {
-  std::memcpy(header, kMagic, 8);
-  std::memcpy(header + 8, &kind, 4);
-  const uint32_t hcrc = Crc32c(header, 12);
-  std::memcpy(header + 12, &hcrc, 4);
-}
-
-// Throws unless the file starts with a journal header of `kind` (a file shorter than a header is
-// left to the caller).
-void CheckHeader(int fd, uint32_t kind, const std::string& file) {
-  char h[Journal::kFileHeader];
-  const ssize_t n = pread(fd, h, sizeof(h), 0);
-  if (n < 0) throw std::runtime_error(Errno("cannot read", file));
-  if (n < static_cast<ssize_t>(sizeof(h))) return;
-  if (std::memcmp(h, kMagic, 8) != 0)
-    throw std::runtime_error("journal " + file +
-                             ": not a meshsense journal (bad magic); refusing to touch it");
-  if (const uint32_t k = Load32(h + 8); k != kind || Load32(h + 12) != Crc32c(h, 12))
-    throw std::runtime_error("journal " + file + ": header of another kind (" + std::to_string(k) +
-                             ", want " + std::to_string(kind) +
-                             ") or corrupt; refusing to touch it");
-}
-
-// Indices >= 1 of the segment files `path.NNNNNN` beside `path`, ascending.
-std::vector<uint32_t> ListSegments(const std::string& path) {
-  const std::filesystem::path p(path);
-  const std::string prefix = p.filename().string() + ".";
-  const std::filesystem::path dir = p.parent_path().empty() ? "." : p.parent_path();
-  std::vector<uint32_t> out;
-  std::error_code ec;
-  for (std::filesystem::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
-    const std::string name = it->path().filename().string();
-    if (name.size() < prefix.size() + 6 || name.compare(0, prefix.size(), prefix) != 0) continue;
-    const std::string digits = name.substr(prefix.size());
-    if (digits.size() > 8 ||
-        !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
-      continue;
-    const unsigned long index = std::stoul(digits);
-    // Only the names SegmentPath gives (no second spelling of the same index).
-    if (index >= 1 && index <= Journal::kMaxSegment &&
-        std::filesystem::path(Journal::SegmentPath(path, static_cast<uint32_t>(index)))
-                .filename() == name)
-      out.push_back(static_cast<uint32_t>(index));
-  }
-  if (ec && ec != std::errc::no_such_file_or_directory)
-    throw std::runtime_error("journal " + path + ": cannot list its directory: " + ec.message());
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
-}  // namespace
+using journal_format::Errno;
+using journal_format::kRecordMagic;
+using journal_format::ListSegments;
+using journal_format::Load16;
+using journal_format::Load32;
+using journal_format::MakeHeader;
+using journal_format::RecordCrc;
+using journal_format::WriteAll;
 
 std::string DefaultDataDir() {
   const char* s = std::getenv("STATE_DIRECTORY");
@@ -224,154 +131,6 @@ bool Journal::SyncDir() const {
   const bool ok = fsync(dfd) == 0;
   ::close(dfd);
   return ok;
-}
-
-void Journal::Recover(const RecordFn& on_record) {
-  std::vector<uint32_t> found = ListSegments(options_.path);
-  struct stat st {};
-  if (fstat(lock_fd_, &st) != 0) throw std::runtime_error(Errno("cannot stat", options_.path));
-  const uint64_t size0 = static_cast<uint64_t>(st.st_size);
-  if (size0 < kFileHeader && !found.empty()) {
-    // The file at the path is never removed nor cut below its header once there are newer
-    // segments: someone deleted it, which (as before segments) deletes the journal. Its other
-    // segments are not replayed; they are renamed aside (kept for analysis, never read again).
-    for (uint32_t s : found) {
-      const std::string file = SegmentPath(options_.path, s);
-      if (::rename(file.c_str(), (file + ".orphaned").c_str()) != 0)
-        throw std::runtime_error(Errno("cannot rename an orphaned segment", file));
-      ++recovery_.orphaned_segments;
-    }
-    found.clear();
-    SyncDir();
-  }
-  // A file of another kind, or not a journal, anywhere: refused before anything is written or
-  // deleted.
-  CheckHeader(lock_fd_, options_.kind, options_.path);
-  for (uint32_t s : found) {
-    const std::string file = SegmentPath(options_.path, s);
-    const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) throw std::runtime_error(Errno("cannot open", file));
-    try {
-      CheckHeader(fd, options_.kind, file);
-    } catch (...) {
-      ::close(fd);
-      throw;
-    }
-    ::close(fd);
-  }
-  if (found.empty()) {
-    // One file: a journal from before segments existed, or one that never rotated. Segment 0.
-    recovery_.created = size0 < kFileHeader;
-    retained_.push_back(0);
-  } else {
-    // Segment 0 is kept as the lock even after retention dropped it: then it is only a header.
-    if (size0 > kFileHeader) retained_.push_back(0);
-    retained_.insert(retained_.end(), found.begin(), found.end());
-  }
-  cur_seg_ = retained_.back();
-  // A rotation that did not get to delete, or fewer segments configured than there are.
-  ApplyRetention();
-  for (size_t i = 0; i < retained_.size(); ++i) {
-    const uint32_t s = retained_[i];
-    const bool last = i + 1 == retained_.size();
-    const std::string file = SegmentPath(options_.path, s);
-    int fd = s == 0 ? lock_fd_ : ::open(file.c_str(), (last ? O_RDWR : O_RDONLY) | O_CLOEXEC);
-    if (fd < 0) throw std::runtime_error(Errno("cannot open", file));
-    if (last) fd_ = fd;
-    try {
-      RecoverSegment(fd, s, last, on_record);
-    } catch (...) {
-      if (!last && fd != lock_fd_) ::close(fd);
-      throw;
-    }
-    if (!last && fd != lock_fd_) ::close(fd);
-  }
-}
-
-void Journal::RecoverSegment(int fd, uint32_t index, bool last, const RecordFn& on_record) {
-  const std::string file = SegmentPath(options_.path, index);
-  struct stat st {};
-  if (fstat(fd, &st) != 0) throw std::runtime_error(Errno("cannot stat", file));
-  const uint64_t size = static_cast<uint64_t>(st.st_size);
-  ++recovery_.segments;
-
-  if (size < kFileHeader) {
-    if (!last) {
-      // Shorter than a header but followed by other segments: not something a rotation leaves
-      // (it syncs the header before the next segment exists). Skip it as corrupt, untouched.
-      recovery_.corrupt_bytes += size;
-      if (size > 0) ++recovery_.corrupt_regions;
-      return;
-    }
-    // New, or torn while its header was being written: start afresh.
-    recovery_.torn_bytes += size;
-    if (!WriteHeader(fd)) throw std::runtime_error(Errno("cannot write its header", file));
-    // Make the new file's directory entry durable too.
-    SyncDir();
-    written_end_ = kFileHeader;
-    return;
-  }
-
-  void* map = mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
-  if (map == MAP_FAILED) throw std::runtime_error(Errno("cannot map", file));
-  const char* data = static_cast<const char*>(map);
-  if (std::memcmp(data, kMagic, 8) != 0) {
-    munmap(map, size);
-    throw std::runtime_error("journal " + file +
-                             ": not a meshsense journal (bad magic); refusing to touch it");
-  }
-  if (const uint32_t kind = Load32(data + 8);
-      kind != options_.kind || Load32(data + 12) != Crc32c(data, 12)) {
-    munmap(map, size);
-    throw std::runtime_error("journal " + file + ": header of another kind (" +
-                             std::to_string(kind) + ", want " + std::to_string(options_.kind) +
-                             ") or corrupt; refusing to touch it");
-  }
-  uint64_t o = kFileHeader;
-  uint64_t cut = size;
-  try {
-    while (o < size) {
-      const size_t n = ValidAt(data, size, o, options_.max_record_bytes);
-      if (n > 0) {
-        ++recovery_.records;
-        if (on_record) on_record(Logical(index, o), data + o + kRecordHeader, n - kRecordHeader);
-        o += n;
-        continue;
-      }
-      // Not a record here: the next valid one starts a region of corruption; none means a torn
-      // tail, which only the segment being written can have (a rotation synced the others
-      // whole): in an older segment the rest is a corrupt region, left as it is.
-      uint64_t p = o + 1;
-      for (; p + kRecordHeader <= size; ++p)
-        if (static_cast<unsigned char>(data[p]) == 0xA5 &&
-            static_cast<unsigned char>(data[p + 1]) == 0x5A &&
-            ValidAt(data, size, p, options_.max_record_bytes) > 0)
-          break;
-      if (p + kRecordHeader > size) {
-        if (last) {
-          cut = o;
-        } else {
-          recovery_.corrupt_bytes += size - o;
-          ++recovery_.corrupt_regions;
-        }
-        break;
-      }
-      recovery_.corrupt_bytes += p - o;
-      ++recovery_.corrupt_regions;
-      o = p;
-    }
-  } catch (...) {
-    munmap(map, size);
-    throw;
-  }
-  munmap(map, size);
-  if (!last) return;
-  if (cut < size) {
-    recovery_.torn_bytes += size - cut;
-    if (ftruncate(fd, static_cast<off_t>(cut)) != 0 || fdatasync(fd) != 0)
-      throw std::runtime_error(Errno("cannot cut its torn tail", file));
-  }
-  written_end_ = cut;
 }
 
 uint64_t Journal::Append(const void* payload, size_t size) {

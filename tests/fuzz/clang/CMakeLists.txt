@@ -86,7 +86,8 @@ add_library(fuzz_consumers STATIC
   ${S}/services/fusion/fusion_core.cc ${S}/services/fusion/seq_set.cc
   ${S}/common/estimation/estimator.cc ${S}/common/estimation/ukf.cc
   ${S}/common/estimation/gaussian_sum.cc
-  ${S}/common/io/journal.cc ${S}/common/io/crc32c.cc
+  ${S}/common/io/journal.cc ${S}/common/io/journal_format.cc ${S}/common/io/journal_recover.cc
+  ${S}/common/io/crc32c.cc
   ${S}/services/ingest/ingest_core.cc ${S}/services/ingest/pose_buffer.cc
   ${S}/common/receiver/line.cc
   ${S}/services/linkmon/linkmon_core.cc ${S}/common/mesh/delivery.cc ${S}/common/mesh/link_fit.cc
