@@ -30,7 +30,8 @@ function(meshsense_executable name)
 endfunction()
 
 # meshsense_test(NAME SOURCES ... DEPS ... LABELS unit [TIMEOUT s]): a GoogleTest binary whose
-# cases are discovered into CTest with the given labels.
+# cases are discovered into CTest with the given labels. Every one links test_temp
+# (tests/support/temp_dir.h: temporary directories removed once its tests passed).
 function(meshsense_test name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
   if(NOT ARG_LABELS)
@@ -41,7 +42,8 @@ function(meshsense_test name)
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_compile_options(${name} PRIVATE ${MESHSENSE_WARNINGS})
-  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} meshsense_test_temp GTest::gtest GTest::gmock
+                                        GTest::gtest_main)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${MESHSENSE_TEST_BIN_DIR})
   gtest_discover_tests(${name}
     TEST_PREFIX "${name}."

@@ -7,5 +7,5 @@ meshsense_library(process
   PUBLIC_DEPS spdlog::spdlog)
 
 meshsense_test(process_test
-  SOURCES test/supervisor_test.cc test/spawn_test.cc
+  SOURCES test/supervisor_test.cc test/spawn_test.cc test/notify_listener_test.cc
   DEPS meshsense::process)

@@ -24,22 +24,34 @@ NotifyListener::NotifyListener(const std::string& path) : path_(path) {
     std::string tmpl =
         (std::filesystem::temp_directory_path() / "meshsense-notify-XXXXXX").string();
     if (!mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed");
+    own_dir_ = tmpl;
     path_ = tmpl + "/notify.sock";
   }
   fd_ = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
-  if (path_.size() >= sizeof(addr.sun_path))
-    throw std::runtime_error("notify socket path too long: " + path_);
+  if (path_.size() >= sizeof(addr.sun_path)) {
+    const std::string error = "notify socket path too long: " + path_;
+    Close();
+    throw std::runtime_error(error);
+  }
   std::strncpy(addr.sun_path, path_.c_str(), sizeof(addr.sun_path) - 1);
   unlink(path_.c_str());
-  if (fd_ < 0 || bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0)
-    throw std::runtime_error("cannot bind the notify socket " + path_);
+  if (fd_ < 0 || bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
+    const std::string error = "cannot bind the notify socket " + path_;
+    Close();
+    throw std::runtime_error(error);
+  }
+  bound_ = true;
 }
 
-NotifyListener::~NotifyListener() {
+NotifyListener::~NotifyListener() { Close(); }
+
+void NotifyListener::Close() {
   if (fd_ >= 0) close(fd_);
-  unlink(path_.c_str());
+  fd_ = -1;
+  if (bound_ || !own_dir_.empty()) unlink(path_.c_str());
+  if (!own_dir_.empty()) rmdir(own_dir_.c_str());
 }
 
 void NotifyListener::Drain(int timeout_ms) {

@@ -9,7 +9,8 @@ namespace meshsense {
 
 class NotifyListener {
  public:
-  /// Binds a fresh socket at `path` (empty: in a new temporary directory).
+  /// Binds a fresh socket at `path` (empty: in a new temporary directory, removed with the
+  /// listener).
   explicit NotifyListener(const std::string& path = "");
   ~NotifyListener();
   NotifyListener(const NotifyListener&) = delete;
@@ -24,8 +25,11 @@ class NotifyListener {
 
  private:
   void Drain(int timeout_ms);
+  void Close();
   int fd_ = -1;
+  bool bound_ = false;
   std::string path_;
+  std::string own_dir_;  // the temporary directory made for the socket, if any
   std::vector<std::string> messages_;
 };
 

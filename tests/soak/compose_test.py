@@ -213,5 +213,4 @@ finally:
     nets = run(podman + ["network", "exists", env["MESHSENSE_NETWORK"]]).returncode == 0
     check(not left and not vols and not nets, f"nothing left behind (containers {left}, volumes {vols}, network {nets})")
     check(open("/proc/sys/net/ipv4/ip_forward").read().strip() == forward, f"net.ipv4.ip_forward is {forward} again")
-    print(f"logs and the recording in {out}")
-sys.exit(check.exit_code())
+sys.exit(check.finish(out))

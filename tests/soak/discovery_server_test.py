@@ -50,4 +50,4 @@ print(json.dumps({"faults": s["faults"], "measurements": m, "max_estimate_gap_s"
                   "primary_knows_at_end": known, "backup_knows_at_end":
                   next((c.get("server_participants") for k, c in counters.items() if k.endswith("-discovery")
                         and not k.startswith("0-")), None)}))
-sys.exit(check.exit_code())
+sys.exit(check.finish(os.path.dirname(out)))

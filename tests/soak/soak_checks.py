@@ -1,4 +1,8 @@
-"""What the soak scripts share: a list of named checks, each printed PASS or FAIL as it is made."""
+"""What the soak scripts share: a list of named checks, each printed PASS or FAIL as it is made,
+and the clean-up of their working directory."""
+
+import os
+import shutil
 
 
 class Checks:
@@ -12,3 +16,13 @@ class Checks:
 
     def exit_code(self):
         return 1 if self.failures else 0
+
+    def finish(self, work_dir):
+        """The exit code. A run whose checks all passed removes work_dir (its logs, journals and
+        report); a failed one keeps it, and so does any with MESHSENSE_KEEP_TEST_DIRS=1."""
+        keep = os.environ.get("MESHSENSE_KEEP_TEST_DIRS", "0") not in ("", "0")
+        if self.failures or keep:
+            print(f"kept: {work_dir}")
+        else:
+            shutil.rmtree(work_dir, ignore_errors=True)
+        return self.exit_code()

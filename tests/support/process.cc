@@ -53,13 +53,6 @@ std::string SourceDir() {
 #endif
 }
 
-std::string MakeTempDir(const std::string& tag) {
-  std::string tmpl =
-      (std::filesystem::temp_directory_path() / ("meshsense-" + tag + "-XXXXXX")).string();
-  if (!mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed");
-  return tmpl;
-}
-
 Process::Process(std::vector<std::string> argv, std::map<std::string, std::string> env) {
   std::string dir = MakeTempDir("proc");
   out_path_ = dir + "/stdout";

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "common/process/notify_listener.h"
+#include "tests/support/temp_dir.h"
 
 namespace meshsense::testing {
 
@@ -19,8 +20,6 @@ namespace meshsense::testing {
 std::string BinDir();
 /// The source tree (from $MESHSENSE_SOURCE_DIR).
 std::string SourceDir();
-/// A fresh empty directory under $TMPDIR, removed by the caller if it wants.
-std::string MakeTempDir(const std::string& tag);
 
 class Process {
  public:

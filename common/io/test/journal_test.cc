@@ -15,14 +15,13 @@
 
 #include "common/io/crc32c.h"
 #include "common/io/sample_record.h"
+#include "tests/support/temp_dir.h"
 
 namespace meshsense::io {
 namespace {
 
 std::string TempPath(const std::string& tag) {
-  std::string dir = (std::filesystem::temp_directory_path() / ("meshsense-jt-XXXXXX")).string();
-  if (!mkdtemp(dir.data())) throw std::runtime_error("mkdtemp");
-  return dir + "/" + tag + ".journal";
+  return testing::MakeTempDir("jt") + "/" + tag + ".journal";
 }
 
 JournalOptions Opts(const std::string& path) {

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "common/models/rssi.h"
+#include "tests/support/temp_dir.h"
 
 namespace meshsense::fusion {
 namespace {
@@ -17,11 +18,7 @@ constexpr int64_t kS = 1'000'000'000;
 constexpr int64_t kT0 = 1'700'000'000 * kS;
 const estimation::Vec4 kEmitter(120.0, -80.0, models::kKappaTruth, models::kAlphaTruth);
 
-std::string TempJournal() {
-  std::string dir = (std::filesystem::temp_directory_path() / "meshsense-fc-XXXXXX").string();
-  if (!mkdtemp(dir.data())) throw std::runtime_error("mkdtemp");
-  return dir + "/fusion.journal";
-}
+std::string TempJournal() { return testing::MakeTempDir("fc") + "/fusion.journal"; }
 
 FusionOptions Options(const std::string& journal) {
   FusionOptions o;

@@ -1,4 +1,5 @@
 #include "services/ingest/ingest_core.h"
+#include "tests/support/temp_dir.h"
 
 #include <cmath>
 #include <cstdlib>
@@ -15,11 +16,7 @@ namespace {
 constexpr int64_t kS = 1'000'000'000;
 constexpr int64_t kT0 = 1'700'000'000 * kS;
 
-std::string TempJournal() {
-  std::string dir = (std::filesystem::temp_directory_path() / "meshsense-ic-XXXXXX").string();
-  if (!mkdtemp(dir.data())) throw std::runtime_error("mkdtemp");
-  return dir + "/ingest.journal";
-}
+std::string TempJournal() { return testing::MakeTempDir("ic") + "/ingest.journal"; }
 
 IngestOptions Options(const std::string& journal) {
   IngestOptions o;

@@ -228,4 +228,9 @@ check(not left, f"no process of the mission left running ({left})")
 with socket.socket() as s:
     check(s.connect_ex(("127.0.0.1", port)) != 0, "the console's port is closed after the mission")
 print(f"{len(failures)} failed" if failures else "all passed")
+# A passed run leaves nothing behind; a failed one (or MESHSENSE_KEEP_TEST_DIRS=1) keeps its files.
+if failures or os.environ.get("MESHSENSE_KEEP_TEST_DIRS", "0") not in ("", "0"):
+    print(f"kept: {work}")
+else:
+    shutil.rmtree(work, ignore_errors=True)
 sys.exit(1 if failures else 0)

@@ -5,6 +5,7 @@ snapshot and the event stream, answers 404 otherwise, and SIGTERM stops it clean
 Usage: console_service_test.py BIN_DIR"""
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -84,4 +85,9 @@ finally:
         rc = p.wait()
 check(rc == 0, f"SIGTERM: exit {rc}")
 print(f"{len(failures)} failed" if failures else "all passed")
+# A passed run leaves nothing behind; a failed one (or MESHSENSE_KEEP_TEST_DIRS=1) keeps its files.
+if failures or os.environ.get("MESHSENSE_KEEP_TEST_DIRS", "0") not in ("", "0"):
+    print(f"kept: {work}")
+else:
+    shutil.rmtree(work, ignore_errors=True)
 sys.exit(1 if failures else 0)
