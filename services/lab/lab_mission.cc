@@ -23,7 +23,7 @@ using namespace meshsense::planning;
 
 struct MissionLoopFlags {
   std::string file;
-  std::string order = "auto";
+  std::string order;  // empty: the scenario's mission.order, as the live mission flies it
   bool roles = true;
   int budget = 5000;
   double duration_s = 0;
@@ -35,20 +35,28 @@ ClosedLoopConfig MissionLoopConfig(const MissionLoopFlags& f, uint64_t seed,
   *scenario = sim::Scenario::FromConfig(root);
   const auto priors = planner::SearchPriorsFrom(root.Section("planner"));
   const sim::Scenario& sc = *scenario;
+  // What the live mission does with the same file (docs/mission.md "The scenario's mission:
+  // section"): its network and what the planners assume (`comm`), and the priority order.
+  const Config mission = root.Section("mission");
+  Comm comm = Comm::kMultihop;
+  if (!ParseComm(mission.GetChoice("comm", "multihop", {"perfect", "direct", "multihop"}), &comm))
+    throw std::invalid_argument(f.file + ": mission.comm");
+  const std::string order =
+      f.order.empty() ? mission.GetChoice("order", "given", {"given", "auto"}) : f.order;
   ClosedLoopConfig c;
   c.seed = Rng::Derive(seed, 81);
   c.duration_s = f.duration_s > 0 ? f.duration_s : sc.duration_s;
-  c.network = Comm::kMultihop;
+  c.network = comm;
   c.network_link = sc.link;
   c.listen_radius_m = sc.listen_radius_m;
   c.sigma_db = sc.sigma_db;
   c.gaussian_sum = true;  // the fusion center's live filter
   c.roles = f.roles;
   c.planner.ga.max_evaluations = f.budget;
-  if (!ParseOrdering(f.order, &c.planner.ordering))
+  if (!ParseOrdering(order, &c.planner.ordering))
     throw std::invalid_argument("--order: given, reverse or auto");
   Scenario& s = c.planning;
-  s.comm = Comm::kMultihop;
+  s.comm = comm;
   s.link = sc.link;
   s.base = sc.base;
   s.steps = 10;
@@ -121,7 +129,12 @@ nlohmann::json RunMissionLoop(const CommonFlags& flags, const MissionLoopFlags& 
   nlohmann::json out;
   out["scenario_file"] = f.file;
   out["runs"] = flags.runs;
-  out["order"] = f.order;
+  {
+    sim::Scenario sc;
+    const ClosedLoopConfig c = MissionLoopConfig(f, flags.seed, &sc);
+    out["comm"] = CommName(c.network);
+    out["order"] = OrderingName(c.planner.ordering);
+  }
   out["roles"] = f.roles;
   out["per_run"] = runs;
   out["delivered_mi_median"] = mi.empty() ? 0.0 : mi[mi.size() / 2];
@@ -138,7 +151,8 @@ void RegisterMissionLoopCommands(CLI::App& app) {
                            "meshsense-mission's information at the base); run r uses seed S + r",
                            1, [](const CommonFlags& f) { return RunMissionLoop(f, mf); });
   c->add_option("scenario", mf.file, "scenario file (deploy/scenarios/*.yaml)")->required();
-  c->add_option("--order", mf.order, "priority order: given, reverse or auto");
+  c->add_option("--order", mf.order,
+                "priority order: given, reverse or auto (default: the scenario's mission.order)");
   c->add_option("--budget", mf.budget, "GA evaluations per vehicle and epoch")
       ->check(CLI::Range(10, 10000000));
   c->add_option("--duration", mf.duration_s, "flight length [s] (0: the scenario's)");
