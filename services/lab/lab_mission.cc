@@ -95,10 +95,13 @@ ClosedLoopConfig MissionLoopConfig(const MissionLoopFlags& f, uint64_t seed,
 nlohmann::json RunMissionLoop(const CommonFlags& flags, const MissionLoopFlags& f) {
   nlohmann::json runs = nlohmann::json::array();
   std::vector<double> mi;
+  std::string comm, order;  // what the runs flew (the same in every run)
   for (int r = 0; r < flags.runs; ++r) {
     const uint64_t seed = flags.seed + static_cast<uint64_t>(r);
     sim::Scenario sc;
     const ClosedLoopConfig c = MissionLoopConfig(f, seed, &sc);
+    comm = CommName(c.network);
+    order = OrderingName(c.planner.ordering);
     const ClosedLoopResult res = RunClosedLoop(c);
     if (res.t_s.empty()) throw std::runtime_error("the flight did not run (invalid scenario?)");
     nlohmann::json j;
@@ -129,12 +132,8 @@ nlohmann::json RunMissionLoop(const CommonFlags& flags, const MissionLoopFlags& 
   nlohmann::json out;
   out["scenario_file"] = f.file;
   out["runs"] = flags.runs;
-  {
-    sim::Scenario sc;
-    const ClosedLoopConfig c = MissionLoopConfig(f, flags.seed, &sc);
-    out["comm"] = CommName(c.network);
-    out["order"] = OrderingName(c.planner.ordering);
-  }
+  out["comm"] = comm;
+  out["order"] = order;
   out["roles"] = f.roles;
   out["per_run"] = runs;
   out["delivered_mi_median"] = mi.empty() ? 0.0 : mi[mi.size() / 2];

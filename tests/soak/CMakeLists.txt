@@ -9,8 +9,9 @@ set_tests_properties(soak.mission_with_faults_5_minutes PROPERTIES
 add_test(NAME soak.mission_with_faults_2_hours
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.py ${MESHSENSE_BIN_DIR}
           ${PROJECT_SOURCE_DIR} 7200)
+# The long soaks keep their output, passed or not: its soak.json is the result (tests/support/work_dir.py).
 set_tests_properties(soak.mission_with_faults_2_hours PROPERTIES
-  LABELS "soak;long_soak" TIMEOUT 9000 SKIP_RETURN_CODE 77)
+  LABELS "soak;long_soak" TIMEOUT 9000 SKIP_RETURN_CODE 77 ENVIRONMENT MESHSENSE_KEEP_TEST_DIRS=1)
 
 # The same soak with every process in a podman container of its own (issue 14, docs/containers.md):
 # container kills and network disconnects; a short one in ./deploy/test, 30 minutes with --soak.
@@ -24,7 +25,8 @@ add_test(NAME container.soak_30_minutes
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.py ${MESHSENSE_BIN_DIR}
           ${PROJECT_SOURCE_DIR} 1800 --containers ${PROJECT_BINARY_DIR})
 set_tests_properties(container.soak_30_minutes PROPERTIES
-  LABELS "soak;container;long_soak" TIMEOUT 3600 SKIP_RETURN_CODE 77 RESOURCE_LOCK podman)
+  LABELS "soak;container;long_soak" TIMEOUT 3600 SKIP_RETURN_CODE 77 RESOURCE_LOCK podman
+  ENVIRONMENT MESHSENSE_KEEP_TEST_DIRS=1)
 
 # The emulated mesh discovering through Discovery Servers, the primary killed and restarted
 # (issue 14, docs/deployment.md "Discovery Server"): nothing lost, estimates through the backup.

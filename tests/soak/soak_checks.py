@@ -1,8 +1,11 @@
 """What the soak scripts share: a list of named checks, each printed PASS or FAIL as it is made,
-and the clean-up of their working directory."""
+and the clean-up of their working directory (tests/support/work_dir.py)."""
 
 import os
-import shutil
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+import work_dir  # noqa: E402
 
 
 class Checks:
@@ -17,12 +20,8 @@ class Checks:
     def exit_code(self):
         return 1 if self.failures else 0
 
-    def finish(self, work_dir):
-        """The exit code. A run whose checks all passed removes work_dir (its logs, journals and
-        report); a failed one keeps it, and so does any with MESHSENSE_KEEP_TEST_DIRS=1."""
-        keep = os.environ.get("MESHSENSE_KEEP_TEST_DIRS", "0") not in ("", "0")
-        if self.failures or keep:
-            print(f"kept: {work_dir}")
-        else:
-            shutil.rmtree(work_dir, ignore_errors=True)
+    def finish(self, directory):
+        """The exit code, after work_dir.finish: a run whose checks all passed removes its
+        directory (logs, journals, report), a failed one keeps it."""
+        work_dir.finish(directory, bool(self.failures))
         return self.exit_code()

@@ -106,8 +106,4 @@ print(json.dumps({k: s.get(k) for k in ("duration_s", "faults_injected", "faults
                                      "recovery_s_max", "containers", "restarts", "measurements",
                                      "max_estimate_gap_s", "failsafe_engagements", "rejected_inputs",
                                      "memory_slope_mb_per_h_max", "fusion_solve")}))
-# A long soak's soak.json and logs are its result (docs/operations.md "Soak results"): kept.
-if duration >= 1800:
-    print(f"soak output: {out}")
-    sys.exit(check.exit_code())
 sys.exit(check.finish(os.path.dirname(out)))

@@ -16,6 +16,9 @@ import tempfile
 import threading
 import time
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "support"))
+import work_dir  # noqa: E402  (tests/support/work_dir.py)
+
 bin_dir, src = sys.argv[1], sys.argv[2]
 screenshot_copy = sys.argv[3] if len(sys.argv) > 3 else os.environ.get("MESHSENSE_CONSOLE_SCREENSHOT")
 CHROMIUM, DRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
@@ -228,9 +231,5 @@ check(not left, f"no process of the mission left running ({left})")
 with socket.socket() as s:
     check(s.connect_ex(("127.0.0.1", port)) != 0, "the console's port is closed after the mission")
 print(f"{len(failures)} failed" if failures else "all passed")
-# A passed run leaves nothing behind; a failed one (or MESHSENSE_KEEP_TEST_DIRS=1) keeps its files.
-if failures or os.environ.get("MESHSENSE_KEEP_TEST_DIRS", "0") not in ("", "0"):
-    print(f"kept: {work}")
-else:
-    shutil.rmtree(work, ignore_errors=True)
+work_dir.finish(work, bool(failures))
 sys.exit(1 if failures else 0)

@@ -5,7 +5,6 @@ snapshot and the event stream, answers 404 otherwise, and SIGTERM stops it clean
 Usage: console_service_test.py BIN_DIR"""
 import json
 import os
-import shutil
 import signal
 import socket
 import subprocess
@@ -14,6 +13,9 @@ import tempfile
 import time
 import urllib.error
 import urllib.request
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "support"))
+import work_dir  # noqa: E402  (tests/support/work_dir.py)
 
 console = f"{sys.argv[1]}/meshsense-console"
 work = tempfile.mkdtemp(prefix="meshsense-console-service-")
@@ -85,9 +87,5 @@ finally:
         rc = p.wait()
 check(rc == 0, f"SIGTERM: exit {rc}")
 print(f"{len(failures)} failed" if failures else "all passed")
-# A passed run leaves nothing behind; a failed one (or MESHSENSE_KEEP_TEST_DIRS=1) keeps its files.
-if failures or os.environ.get("MESHSENSE_KEEP_TEST_DIRS", "0") not in ("", "0"):
-    print(f"kept: {work}")
-else:
-    shutil.rmtree(work, ignore_errors=True)
+work_dir.finish(work, bool(failures))
 sys.exit(1 if failures else 0)
