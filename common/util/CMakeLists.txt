@@ -4,6 +4,6 @@ meshsense_library(util
 
 meshsense_test(util_test
   SOURCES test/config_test.cc test/clock_test.cc test/thread_test.cc test/units_test.cc
-          test/address_test.cc
+          test/address_test.cc test/instance_test.cc
   DEPS meshsense::util
   LABELS unit)

@@ -11,14 +11,15 @@ dds:
   domain_id: 10
   shm: false                      # the mesh is the only way between nodes
   interfaces: [198.18.1.10]       # this node's mesh (bat0) address
-  peers: [198.18.1.10, 198.18.1.11, 198.18.1.12, 198.18.1.13]   # every node's mesh address
-  max_initial_peers: 8
-  # Or discover through the mesh's Discovery Servers (docs/deployment.md "Discovery Server": a
-  # tenth of the steady discovery traffic, slower rediscovery of a restarted service over a poor
-  # link): drop the two lines above, start meshsense-discovery@0 on the ground station and @1 on
-  # aircraft 1 (deploy/config/discovery-*.yaml), and set
-  #   discovery_server: 198.18.1.10
-  #   discovery_server_backup: 198.18.1.11
+  # Discovery through the mesh's two Discovery Servers (docs/deployment.md "Discovery Server"):
+  # meshsense-discovery@0 on the ground station, @1 on aircraft 1 (deploy/config/discovery-*.yaml;
+  # deploy/install enables the one a node runs). A ninth of unicast peers' steady discovery
+  # traffic at this size, and a restarted service is heard again at the ground sooner.
+  discovery_server: 198.18.1.10          # the primary, port 11811 unless "ip:port"
+  discovery_server_backup: 198.18.1.11   # the backup
+  # Or, the fallback, unicast initial peers: drop the two lines above and set
+  #   peers: [198.18.1.10, 198.18.1.11, 198.18.1.12, 198.18.1.13]   # every node's mesh address
+  #   max_initial_peers: 8
   # security:                     # DDS Security (docs/security.md, deploy/security/make-pki)
   #   ca: /etc/meshsense/security/ca.pem
   #   certificate: /etc/meshsense/security/cert.pem

@@ -170,8 +170,9 @@ bool ConsoleState::OnHealth(const msg::ServiceHealth& h, int64_t rx_ns) {
   MakeRoom(&health_, std::make_pair(h.node_id(), service), kRx);
   auto [it, fresh] = health_.try_emplace(std::make_pair(h.node_id(), service));
   HealthView& s = it->second;
-  // Every instance is PID 1 in its own PID namespace: a restart shows as uptime going back.
-  if (!fresh && h.uptime_s() + 0.5 < s.last.uptime_s()) {
+  // A new instance (common/util/instance.h): another pid, uptime going back, or a later start
+  // (a restart first heard after its uptime had passed the old instance's).
+  if (s.instance.Update(h.pid(), h.uptime_s(), static_cast<double>(rx_ns) * 1e-9) && !fresh) {
     ++s.restarts;
     s.counters.clear();  // a new instance counts from zero: no change across the restart
   }

@@ -18,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/util/instance.h"
 #include "meshsense/msg/estimate.h"
 #include "meshsense/msg/health.h"
 #include "meshsense/msg/measurement.h"
@@ -108,6 +109,7 @@ class ConsoleState {
     msg::ServiceHealth last;
     int64_t rx_ns = 0;
     uint32_t restarts = 0;
+    InstanceCount instance;
     std::map<std::string, CounterHistory> counters;
   };
   struct LinkView {

@@ -213,6 +213,14 @@ int Mission::Run() {
     }
     participant_ = std::make_unique<dds::Participant>(o);
     obs_ = std::make_unique<Observer>(*participant_);
+    if (mesh_) {
+      // What the ground station hears, over the mesh (ground_watch.h): a kill's recovery where it
+      // matters. Made before the ground's services start, like the launcher's own participant.
+      dds::DdsOptions g = o;
+      g.name = "meshsense-mission-ground";
+      g.interfaces = {nodes_.at(0).ip};
+      ground_ = std::make_unique<GroundWatch>(g, "/run/netns/" + mesh_->node(0).ns);
+    }
   }
   StartServers();
   StartSim();
@@ -280,10 +288,18 @@ int Mission::Run() {
   const double drain_start = MonotonicS();
   if (!g_interrupted.load()) {
     std::fprintf(stderr, "mission: flight over, draining (links restored, waiting for backfill)\n");
+    // A soak also waits, within the same bound, for every killed service to be heard again, by
+    // the launcher and by the ground (`recovered_in_drain`): with every link perfect a restarted
+    // service that is still unheard is stuck, not out of range.
+    auto kills_pending = [&] {
+      for (const auto& p : pending_)
+        if (!p.service.empty()) return true;
+      return !ground_pending_.empty();
+    };
     while (!g_interrupted.load() && MonotonicS() - drain_start < settings_.drain_max_wall_s) {
       sup_->Poll();
       CheckRecoveries();
-      if (Drained()) break;
+      if (Drained() && !kills_pending()) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
     // One more batch period so the final batch estimate includes the backfilled measurements.
@@ -319,6 +335,7 @@ int Mission::Run() {
       std::ofstream(out_ + file) << j.dump(2) << "\n";
     }
   }
+  ground_.reset();
   obs_.reset();
   participant_.reset();
   std::fprintf(

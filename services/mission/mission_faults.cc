@@ -35,13 +35,28 @@ void Mission::EndPartition() {
   disconnected_ = false;
 }
 
-void Mission::WatchRecovery(size_t entry, uint32_t node, const std::string& service) {
+void Mission::WatchRecovery(size_t entry, uint32_t node, const std::string& service, bool server) {
   uint64_t base = service.empty() ? 0 : obs_->Instances(node, service);
   pending_.push_back({entry, node, service, base, service.empty() ? 0 : obs_->sim_now_ns()});
+  pending_.back().server = server;
+  if (ground_ && !service.empty() && !server)
+    ground_pending_.push_back(
+        {entry, node, service, ground_->Instances(node, service), obs_->sim_now_ns()});
 }
 
 void Mission::CheckRecoveries() {
   const int64_t now = obs_->sim_now_ns();
+  // A killed service heard again by the ground station (ground_watch.h), from the kill.
+  for (auto it = ground_pending_.begin(); it != ground_pending_.end();) {
+    if (ground_->Instances(it->node, it->service) > it->baseline) {
+      fault_log_[it->entry]["heard_at_ground_s"] = static_cast<double>(now - it->since_ns) * 1e-9;
+      if (now >= start_ns_ + static_cast<int64_t>(duration_s_ * 1e9))
+        fault_log_[it->entry]["heard_at_ground_in_drain"] = true;
+      it = ground_pending_.erase(it);
+    } else {
+      ++it;
+    }
+  }
   std::map<uint32_t, DeliverySample> d;
   bool have_d = false;
   for (auto it = pending_.begin(); it != pending_.end();) {
@@ -52,7 +67,7 @@ void Mission::CheckRecoveries() {
         // A restarted server has reconnected once it knows every live participant: one client per
         // running process (its own process's included), the launcher's observer, and the other
         // server if it runs.
-        uint64_t live = 1;
+        uint64_t live = ground_ ? 2 : 1;  // the launcher's observer, and its ground watch
         for (const auto& n : sup_->Names()) live += sup_->Running(n);
         if (sup_->Running(it->node == 0 ? backup_name_ : primary_name_)) ++live;
         done = obs_->Counter(it->node, it->service, "server_participants") >= live;
@@ -114,8 +129,7 @@ void Mission::InjectFault(std::mt19937_64& rng) {
     entry["process"] = primary_name_;
     entry["held_down_s"] = 30.0;
     entry["participants_known_before"] = knew;
-    WatchRecovery(fault_log_.size(), 0, "discovery");
-    pending_.back().server = true;
+    WatchRecovery(fault_log_.size(), 0, "discovery", /*server=*/true);
   } else if (kind == "kill") {
     auto names = sup_->Names();
     names.erase(std::remove(names.begin(), names.end(), "sim"), names.end());

@@ -32,6 +32,7 @@
 #include "common/process/supervisor.h"
 #include "common/util/clock.h"
 #include "containers.h"
+#include "ground_watch.h"
 #include "mission.h"
 #include "observer.h"
 #include "report.h"
@@ -68,8 +69,9 @@ struct Settings {
   std::string log_level = "info";
   bool fusion_search_prior = true;  ///< planner.search is fusion's prior too
   /// With the emulated mesh: `server` (a Discovery Server on the ground station, a backup on an
-  /// aircraft, every participant a client of both) or `peers` (unicast initial peers).
-  std::string discovery = "peers";
+  /// aircraft, every participant a client of both; the default, docs/deployment.md "Discovery
+  /// Server") or `peers` (unicast initial peers, the fallback).
+  std::string discovery = "server";
   uint32_t discovery_backup = 0;  ///< the aircraft running the backup server (0: first in order)
   /// The flight starts when every planner has matched every planner's plan writer, or after this.
   double discovery_wait_s = 60;
@@ -135,7 +137,7 @@ class Mission {
   void PrepareConsole();
   void StartConsole();
   void EndPartition();
-  void WatchRecovery(size_t entry, uint32_t node, const std::string& service);
+  void WatchRecovery(size_t entry, uint32_t node, const std::string& service, bool server = false);
   void CheckRecoveries();
 
   MissionFlags f_;
@@ -154,6 +156,7 @@ class Mission {
   std::map<std::string, std::unique_ptr<NotifyListener>> notify_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<Observer> obs_;
+  std::unique_ptr<GroundWatch> ground_;  // the emulated mesh: what the ground station hears
   std::optional<console::ListenAddress> console_;  // where the browser connects (--console)
   std::unique_ptr<netns::TcpForward> console_forward_;
   json endpoints_;
@@ -179,6 +182,15 @@ class Mission {
     bool server = false;  ///< a Discovery Server: recovered once it knows every live participant
   };
   std::vector<Pending> pending_;
+  /// Killed services the ground watch has not heard again yet (`heard_at_ground_s`).
+  struct GroundPending {
+    size_t entry;
+    uint32_t node;
+    std::string service;
+    uint32_t baseline;
+    int64_t since_ns;
+  };
+  std::vector<GroundPending> ground_pending_;
   /// Discovery Servers (settings_.discovery == "server" on the emulated mesh): node of the
   /// primary (the ground station, 0) and of the backup; the launcher's names for them.
   bool servers_ = false;

@@ -67,6 +67,24 @@ void Mission::WriteReport(const std::string& outcome) {
         ++unrecovered;
       }
     }
+    // The same kills as the ground station heard them (ground_watch.h): over the mesh, through
+    // the mission's discovery, where the launcher's own observer has a perfect link to every node.
+    int heard = 0, unheard = 0;
+    double heard_worst = 0;
+    for (const auto& f : fault_log_) {
+      if (f.value("fault", "") != "kill" || !ground_) continue;
+      if (f.contains("heard_at_ground_s")) {
+        ++heard;
+        heard_worst = std::max(heard_worst, f["heard_at_ground_s"].get<double>());
+      } else {
+        ++unheard;
+      }
+    }
+    if (ground_) {
+      soak["kills_heard_at_ground"] = heard;
+      soak["kills_unheard_at_ground"] = unheard;
+      soak["heard_at_ground_s_max"] = heard_worst;
+    }
     soak["faults_recovered"] = recovered;
     soak["faults_unrecovered"] = unrecovered;
     soak["recovery_s_max"] = worst;

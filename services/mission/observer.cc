@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "common/util/clock.h"
+
 namespace meshsense::mission {
 
 namespace {
@@ -83,13 +85,8 @@ Observer::Observer(dds::Participant& p)
       std::lock_guard<std::mutex> lock(mutex_);
       auto& m = health_[key];
       m.clear();
-      // One entry per process instance: a restart shows as a new pid, or (in a PID namespace of
-      // its own, where every instance is PID 1) as an uptime that went backwards.
-      auto& inst = instance_[key];
-      if (inst.count == 0 || h.pid() != inst.pid || h.uptime_s() + 0.5 < inst.uptime_s)
-        ++inst.count;
-      inst.pid = h.pid();
-      inst.uptime_s = h.uptime_s();
+      auto& inst = instance_[key];  // one entry per process instance
+      inst.Update(h.pid(), h.uptime_s(), static_cast<double>(SteadyNowNs()) * 1e-9);
       auto& per = by_pid_[key][inst.count];
       for (const auto& c : h.counters()) {
         const std::string name = c.name().c_str();

@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 
 #include "common/dds/endpoint.h"
+#include "common/util/instance.h"
 
 namespace meshsense::mission {
 
@@ -114,11 +115,7 @@ class Observer {
   /// Counters per process instance (see instance_), for totals across restarts.
   std::map<std::pair<uint32_t, std::string>, std::map<uint32_t, std::map<std::string, uint64_t>>>
       by_pid_;
-  struct Instance {
-    uint32_t count = 0, pid = 0;
-    double uptime_s = 0;
-  };
-  std::map<std::pair<uint32_t, std::string>, Instance> instance_;
+  std::map<std::pair<uint32_t, std::string>, InstanceCount> instance_;
 
   dds::Reader<msg::SimClock> clock_;
   dds::Reader<msg::VehicleState> truth_reader_;

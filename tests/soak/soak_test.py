@@ -85,6 +85,23 @@ if duration >= 3600:
 # measurements reached fusion again after its links came back (soak.json faults[].recovered_s).
 check(s["faults_unrecovered"] == 0, f"faults recovered {s['faults_recovered']}, unrecovered {s['faults_unrecovered']} "
       f"(slowest {s['recovery_s_max']:.1f} s)")
+# What the ground station heard (docs/mission.md "Soak"): reported, not bounded, for the aircraft's
+# services (over a lossy mesh a restarted one may stay unheard for the rest of the flight). Bounded
+# where it is certain: nothing is heard before it is back, and a killed ground service (on the
+# ground watch's own node) is heard again.
+kills = [f for f in s["faults"] if f["fault"] == "kill"]
+check(s.get("kills_heard_at_ground", 0) + s.get("kills_unheard_at_ground", 0) == len(kills),
+      f"the ground watch followed every kill ({s.get('kills_heard_at_ground')} heard, "
+      f"{s.get('kills_unheard_at_ground')} not, of {len(kills)})")
+for f in kills:
+    if "heard_at_ground_s" in f:
+        check(f["heard_at_ground_s"] >= f.get("held_down_s", 0),
+              f"{f['process']} heard at the ground {f['heard_at_ground_s']:.1f} s after its kill, "
+              f"not before its restart ({f.get('held_down_s', 0)} s)")
+    if f["process"].startswith("ground-"):
+        check("heard_at_ground_s" in f, f"{f['process']} (on the ground) heard at the ground again")
+print("kills heard at the ground [s from the kill]: " +
+      ", ".join(f"{f['process']} {f.get('heard_at_ground_s', 'never')}" for f in kills))
 kinds = [f["fault"] for f in s["faults"]]
 # This soak discovers by unicast peers (the mission's default): `discovery` is not applicable
 # there; tests/soak/discovery_server_test.py kills the primary Discovery Server.

@@ -171,6 +171,17 @@ TEST(ConsoleState, ARestartedInstanceShowsNoChangeAcrossTheRestart) {
   EXPECT_EQ((*Row(j, 0, "fusion"))["moved"][0]["delta"].get<int>(), 3);
 }
 
+// Over a lossy mesh a restarted aircraft service may be heard again only after its uptime has
+// passed the old instance's: it is still a restart, told by its later start.
+TEST(ConsoleState, ARestartFirstHeardLateIsStillARestart) {
+  ConsoleState s;
+  s.OnHealth(Health(2, "planner", 15.0), 15 * kS);  // started at 0, killed soon after
+  s.OnHealth(Health(2, "planner", 40.0), 56 * kS);  // started at 16, first heard at 56
+  EXPECT_EQ((*Row(s.Snapshot(56 * kS), 2, "planner"))["restarts"].get<int>(), 1);
+  s.OnHealth(Health(2, "planner", 45.0), 61 * kS);
+  EXPECT_EQ((*Row(s.Snapshot(61 * kS), 2, "planner"))["restarts"].get<int>(), 1);
+}
+
 TEST(ConsoleState, CountersThatMovedWithinTheWindow) {
   ConsoleOptions o;
   o.moved_window_s = 10.0;
