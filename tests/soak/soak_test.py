@@ -103,8 +103,8 @@ for f in kills:
 print("kills heard at the ground [s from the kill]: " +
       ", ".join(f"{f['process']} {f.get('heard_at_ground_s', 'never')}" for f in kills))
 kinds = [f["fault"] for f in s["faults"]]
-# This soak discovers by unicast peers (the mission's default): `discovery` is not applicable
-# there; tests/soak/discovery_server_test.py kills the primary Discovery Server.
+# This soak discovers through the Discovery Servers (the mission's default), so `discovery` kills
+# the primary among the other faults; tests/soak/discovery_server_test.py does only that.
 if containers:
     check("kill" in kinds and "disconnect" in kinds, f"container kills and network disconnects injected ({kinds})")
     check(all(f.get("container") for f in s["faults"] if f["fault"] == "kill"), "every kill was a container kill")

@@ -8,7 +8,7 @@ namespace {
 
 TEST(InstanceCount, OneInstanceWhateverTheDelayOfItsSamples) {
   InstanceCount c;
-  EXPECT_TRUE(c.Update(1, 10.0, 100.0));  // started at 90
+  EXPECT_TRUE(c.Update(1, 10.0, 100.0));   // started at 90
   EXPECT_FALSE(c.Update(1, 11.0, 101.3));  // 0.3 s late: start 90.3
   EXPECT_FALSE(c.Update(1, 12.0, 102.0));
   EXPECT_FALSE(c.Update(1, 40.0, 130.9));  // a gap of 28 s (samples lost), 0.9 s late
@@ -19,7 +19,7 @@ TEST(InstanceCount, ARestartShowsAsAnotherPidOrUptimeGoingBack) {
   InstanceCount c;
   c.Update(100, 30.0, 30.0);
   EXPECT_TRUE(c.Update(101, 31.0, 31.0));  // another pid, even with uptime going on
-  EXPECT_TRUE(c.Update(101, 0.4, 32.0));  // PID namespace: uptime back
+  EXPECT_TRUE(c.Update(101, 0.4, 32.0));   // PID namespace: uptime back
   EXPECT_EQ(c.count, 3u);
 }
 

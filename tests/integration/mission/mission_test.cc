@@ -75,8 +75,8 @@ TEST(Mission, TwoAircraftAtTenTimesOverTheEmulatedMeshConvergeRelayAndLoseNothin
     EXPECT_TRUE(r["emitters"][0].contains(k)) << k;
 
   // sim + (fusion, linkmon, record) on the ground + (gateway, ingest, planner, linkmon) per
-  // aircraft.
-  EXPECT_EQ(r["services"].value("processes", 0), 1 + 3 + 4 * 2);
+  // aircraft + the two Discovery Servers (ground and aircraft 1: the mesh's default discovery).
+  EXPECT_EQ(r["services"].value("processes", 0), 1 + 3 + 4 * 2 + 2);
   EXPECT_EQ(r["services"].value("restarts", -1), 0);
 
   // Nothing lost: every measurement taken is held by fusion once backfill has run.
