@@ -11,7 +11,13 @@ set -euo pipefail
 BIN=${MESHSENSE_BIN_DIR:?}
 NS=msloop$$
 A=${NS}a B=${NS}b
-cleanup() { ip netns del "$A" 2>/dev/null || true; ip netns del "$B" 2>/dev/null || true; }
+ERR=$(mktemp "${TMPDIR:-/tmp}/$NS.err.XXXXXX")  # the participants' stderr: kept if this fails
+cleanup() {
+  local rc=$?
+  ip netns del "$A" 2>/dev/null || true
+  ip netns del "$B" 2>/dev/null || true
+  if [ $rc -eq 0 ] && [ "${MESHSENSE_KEEP_TEST_DIRS:-0}" != 1 ]; then rm -f "$ERR"; else echo "kept $ERR"; fi
+}
 trap cleanup EXIT
 ip netns add "$A"
 ip netns add "$B"
@@ -36,9 +42,9 @@ table inet probe {
 NFT
 # Discovery, matching and 400 round trips through our layer and plain Fast DDS, both styles.
 if [ $# -gt 0 ]; then
-  ip netns exec "$A" "$@" >/dev/null 2>"${TMPDIR:-/tmp}/$NS.err" &
+  ip netns exec "$A" "$@" >/dev/null 2>"$ERR" &
 else
-  ip netns exec "$A" "$BIN/meshsense-ping" --samples 400 --rounds 1 >/dev/null 2>"${TMPDIR:-/tmp}/$NS.err" &
+  ip netns exec "$A" "$BIN/meshsense-ping" --samples 400 --rounds 1 >/dev/null 2>"$ERR" &
 fi
 PING=$!
 any=${MESHSENSE_LOOPBACK_ANY_BIND:-0}
@@ -51,7 +57,7 @@ for _ in $(seq 1 40); do
   [ -n "$s" ] && bad="$bad $s"
   sleep 0.1
 done
-wait $PING || { echo "FAIL: the participants failed: $(tail -n 3 "${TMPDIR:-/tmp}/$NS.err")"; exit 1; }
+wait $PING || { echo "FAIL: the participants failed: $(tail -n 3 "$ERR")"; exit 1; }
 out=$(ip netns exec "$A" nft list chain inet probe out | grep -oE 'packets [0-9]+' | awk '{print $2}')
 in=$(ip netns exec "$B" nft list chain inet probe in | grep -oE 'packets [0-9]+' | awk '{print $2}')
 echo "packets out of the veth: $out, arriving at the peer: $in, non-loopback sockets: ${bad:-none}"
