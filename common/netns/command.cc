@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -92,6 +93,14 @@ std::string RunChecked(const std::vector<std::string>& argv, const std::string& 
                              "): " + r.output);
   }
   return r.output;
+}
+
+void EnterNetworkNamespace(const std::string& path, const std::string& what) {
+  const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw std::runtime_error("cannot open " + what + " " + path);
+  const int rc = setns(fd, CLONE_NEWNET);
+  close(fd);
+  if (rc != 0) throw std::runtime_error("cannot enter " + what + " " + path);
 }
 
 }  // namespace meshsense::netns

@@ -15,5 +15,8 @@ struct CommandResult {
 CommandResult RunCommand(const std::vector<std::string>& argv, const std::string& stdin_text = "");
 /// Runs and throws std::runtime_error with the command and its output unless it exits 0.
 std::string RunChecked(const std::vector<std::string>& argv, const std::string& stdin_text = "");
+/// Moves the calling thread into the network namespace at `path` (/run/netns/NAME); threads it
+/// starts afterwards and sockets it makes live there. Throws std::runtime_error naming `what`.
+void EnterNetworkNamespace(const std::string& path, const std::string& what);
 
 }  // namespace meshsense::netns

@@ -1,13 +1,10 @@
 #include "ground_watch.h"
 
-#include <fcntl.h>
-#include <sched.h>
-#include <unistd.h>
-
 #include <exception>
 #include <stdexcept>
 #include <thread>
 
+#include "common/netns/command.h"
 #include "common/util/clock.h"
 
 namespace meshsense::mission {
@@ -19,11 +16,7 @@ GroundWatch::GroundWatch(const dds::DdsOptions& o, const std::string& netns_path
   std::exception_ptr failure;
   std::thread maker([&] {
     try {
-      const int fd = open(netns_path.c_str(), O_RDONLY | O_CLOEXEC);
-      if (fd < 0) throw std::runtime_error("cannot open the ground's namespace " + netns_path);
-      const int rc = setns(fd, CLONE_NEWNET);
-      close(fd);
-      if (rc != 0) throw std::runtime_error("cannot enter the ground's namespace " + netns_path);
+      netns::EnterNetworkNamespace(netns_path, "the ground's namespace");
       participant_ = std::make_unique<dds::Participant>(o);
       health_ = std::make_unique<dds::Reader<msg::ServiceHealth>>(*participant_);
       health_->SetListener([this](dds::Reader<msg::ServiceHealth>& r) {

@@ -65,11 +65,8 @@ void Mission::Prepare() {
     ro.hop_penalty = settings_.hop_penalty;
     router_ = std::make_unique<mesh::MeshRouter>(ids, ro);
     // The launcher watches from the simulator's namespace, which the mesh never drops.
-    const std::string ns = "/run/netns/" + mesh_->node(netns::kSimNode).ns;
-    const int fd = open(ns.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0 || setns(fd, CLONE_NEWNET) != 0)
-      throw std::runtime_error("cannot enter the simulator's namespace " + ns);
-    close(fd);
+    netns::EnterNetworkNamespace("/run/netns/" + mesh_->node(netns::kSimNode).ns,
+                                 "the simulator's namespace");
   } else {
     for (uint32_t id : ids) nodes_[id] = {id, "127.0.0.1", ""};
     sim_node_ = {kSimNodeId, "127.0.0.1", ""};
